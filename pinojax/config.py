@@ -1,0 +1,77 @@
+"""Configuration: frozen dataclasses for everything that fixes shapes or compiled code.
+
+Values that may change between genomes or be swept (GA rates, controller parameters) are traced
+arrays elsewhere; what is here is static: changing it recompiles.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+INTEGRATORS = ("euler", "rk4", "implicitfast")
+
+
+@dataclasses.dataclass(frozen=True)
+class SimConfig:
+    """How one episode is simulated."""
+
+    timestep_s: float = 0.001
+    """Physics timestep [s]."""
+    integrator: str = "euler"
+    """MuJoCo integrator: euler, rk4 or implicitfast (MJX has no 'implicit')."""
+    episode_s: float = 5.0
+    """Longest episode [s]; a robot that falls or stalls stops earlier."""
+    control_every: int = 1
+    """Physics steps per controller update (1: control at the physics rate)."""
+    chunk_s: float = 0.05
+    """Simulated time between checks whether every robot of the batch has stopped [s]."""
+    solver_iterations: int = 4
+    """Constraint-solver (Newton) iterations per step."""
+    line_search_iterations: int = 8
+    """Line-search iterations per solver iteration."""
+    stall_time_s: float = 0.5
+    """A robot whose centre of mass stays within `stall_distance_m` this long has stalled."""
+    stall_distance_m: float = 0.01
+    fall_clearance_m: float = 0.001
+    """A part other than the feet closer than this to the floor counts as touching it."""
+    max_speed: float = 1000.0
+    """Any joint or root velocity above this (rad/s or m/s), or a NaN, marks a diverged robot."""
+
+    def __post_init__(self):
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {self.integrator!r}; choose one of "
+                             f"{', '.join(INTEGRATORS)}")
+        for name in ("timestep_s", "episode_s", "chunk_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        for name in ("control_every", "solver_iterations", "line_search_iterations"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+
+    @property
+    def control_dt_s(self) -> float:
+        return self.timestep_s * self.control_every
+
+    @property
+    def control_steps_per_chunk(self) -> int:
+        return max(1, round(self.chunk_s / self.control_dt_s))
+
+    @property
+    def num_chunks(self) -> int:
+        """Chunks per episode (the episode is rounded up to whole chunks)."""
+        per_chunk = self.control_steps_per_chunk * self.control_dt_s
+        return max(1, -(-round(self.episode_s / self.control_dt_s) // self.control_steps_per_chunk)) \
+            if per_chunk > 0 else 1
+
+    @property
+    def control_steps(self) -> int:
+        return self.num_chunks * self.control_steps_per_chunk
+
+
+SIM_PRESETS = {
+    # The paper's setting: RK4 at 0.2 ms for 5 s.
+    "paper": SimConfig(timestep_s=0.0002, integrator="rk4", episode_s=5.0, control_every=5),
+    "default": SimConfig(),
+    # Short episodes for laptops and tests.
+    "quick": SimConfig(timestep_s=0.002, episode_s=2.0),
+}

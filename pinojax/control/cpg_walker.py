@@ -1,0 +1,106 @@
+"""The paper's walking controller for the biped (fig. 5): oscillators -> joint targets.
+
+Wiring (joints numbered as in `pinojax.robots.biped10`):
+- Eight Matsuoka neurons, four per leg, ordered [Hf, He, Kf, Ke] for the left leg then the
+  right: hip flexor/extensor, knee flexor/extensor.
+- Eq. 6: hip pitch target = -p_hip (y_Hf - y_He) (flexion swings the leg forward, which is a
+  negative pitch here); knee target = p_knee (y_Kf - y_Ke), clipped to the knee's 0..pi/2, so a
+  knee whose extensor wins stays straight.
+- Roll joints 1, 5, 6, 10 follow one shared sine oscillator (frontal sway): both hip rolls get
+  A sin(2 pi f t + phi), both ankle rolls the opposite, so the feet stay level.
+- Ankle pitch keeps the foot plate parallel to the ground: -(hip pitch + knee) of the targets.
+- Feedback (FB_k in eq. 3): each neuron gets its joint's measured angle [rad] times a gain, and
+  its leg's foot normal force divided by the robot's weight times another gain. Gains are per
+  neuron type (Hf, He, Kf, Ke), shared by both legs.
+- Connection weights: one 4x4 intra-leg matrix (zero diagonal) shared by both legs, and one
+  weight per neuron type coupling it to the same neuron of the other leg.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from pinojax.control import matsuoka
+from pinojax.control.base import Controller, Observation
+
+NEURONS_PER_LEG = 4
+#: Neurons whose joint is the hip pitch (True) or the knee (False), in [Hf, He, Kf, Ke] order.
+_IS_HIP = jnp.array([True, True, False, False])
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class CPGWalkerParams:
+    """Everything the walking controller of one genome needs (traced arrays)."""
+
+    intra_leg_weights: jax.Array   # (4, 4), diagonal ignored
+    inter_leg_weights: jax.Array   # (4,)
+    time_constant_s: jax.Array     # T
+    adaptation_time_constant_s: jax.Array  # T'
+    beta: jax.Array
+    tonic_input: jax.Array         # U0
+    slope: jax.Array               # tau of eq. 5
+    hip_gain_rad: jax.Array        # p_k of eq. 6 for the hip pitch
+    knee_gain_rad: jax.Array       # p_k of eq. 6 for the knee
+    angle_feedback: jax.Array      # (4,) per neuron type [1/rad]
+    force_feedback: jax.Array      # (4,) per neuron type, per unit body weight
+    roll_amplitude_rad: jax.Array
+    roll_frequency_hz: jax.Array
+    roll_phase_rad: jax.Array
+
+    def network(self) -> matsuoka.MatsuokaParams:
+        """The 8-neuron Matsuoka parameters implied by the symmetric weights."""
+        intra = self.intra_leg_weights * (1.0 - jnp.eye(NEURONS_PER_LEG))
+        inter = jnp.diag(self.inter_leg_weights)
+        weights = jnp.block([[intra, inter], [inter, intra]])
+        return matsuoka.MatsuokaParams(
+            weights=weights, time_constant_s=self.time_constant_s,
+            adaptation_time_constant_s=self.adaptation_time_constant_s, beta=self.beta,
+            tonic_input=self.tonic_input, slope=self.slope)
+
+
+def init(params: CPGWalkerParams) -> matsuoka.MatsuokaState:
+    """Initial neuron state: the left flexors and right extensors start slightly ahead."""
+    del params
+    bias = 0.1 * jnp.array([1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0])
+    return matsuoka.init(bias)
+
+
+def foot_parallel_targets(hip_roll, hip_pitch, knee):
+    """Joint targets (..., 5) of one leg with the ankle keeping the foot level."""
+    return jnp.stack([hip_roll, hip_pitch, knee, -(hip_pitch + knee), -hip_roll], axis=-1)
+
+
+def step(params: CPGWalkerParams, state: matsuoka.MatsuokaState, obs: Observation,
+         dt_s: float, joint_low, joint_high):
+    """One control update: returns (new state, target joint angles (10,) [rad])."""
+    joint_angles_rad, foot_force_per_weight, time_s = (
+        obs.joint_angles_rad, obs.foot_force_per_weight, obs.time_s)
+    # Feedback: each neuron sees its own joint angle and its own foot's load.
+    legs = joint_angles_rad.reshape(2, 5)
+    angle_of_neuron = jnp.where(_IS_HIP[None], legs[:, 1:2], legs[:, 2:3])  # (2, 4)
+    feedback = (params.angle_feedback[None] * angle_of_neuron
+                + params.force_feedback[None] * foot_force_per_weight[:, None])
+    network = params.network()
+    state = matsuoka.step(network, state, feedback.reshape(-1), dt_s)
+    y = matsuoka.output(network, state).reshape(2, NEURONS_PER_LEG)
+
+    # Eq. 6 for the pitch joints, the shared sine for the roll joints.
+    hip_pitch = -params.hip_gain_rad * (y[:, 0] - y[:, 1])
+    knee = jnp.clip(params.knee_gain_rad * (y[:, 2] - y[:, 3]), joint_low[2], joint_high[2])
+    hip_pitch = jnp.clip(hip_pitch, joint_low[1], joint_high[1])
+    roll = params.roll_amplitude_rad * jnp.sin(
+        2 * jnp.pi * params.roll_frequency_hz * time_s + params.roll_phase_rad)
+    targets = foot_parallel_targets(jnp.stack([roll, roll]), hip_pitch, knee).reshape(-1)
+    return state, jnp.clip(targets, joint_low, joint_high)
+
+
+def make(joint_low, joint_high) -> Controller:
+    """The walking controller for a robot with these joint limits (10,) [rad]."""
+    joint_low, joint_high = jnp.asarray(joint_low), jnp.asarray(joint_high)
+    return Controller(
+        name="cpg_walker", init=init,
+        step=lambda p, s, o, dt: step(p, s, o, dt, joint_low, joint_high))

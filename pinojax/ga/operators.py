@@ -1,0 +1,218 @@
+"""Genetic-algorithm operators on real genes in [0, 1].
+
+Shapes: ``P`` population size, ``G`` genes per genome. Fitness is higher-is-better; NaN and
++inf (a diverged simulation) count as the worst possible value, ``-inf``. Every operator is
+written for one individual and vmapped over the population in :func:`next_generation`. Keys
+come first and are never returned.
+"""
+
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class GAParams:
+    """Tunable GA rates. Every field is traced data, so a batch of params can be vmapped."""
+
+    crossover_rate: float = 0.8
+    """Probability that an offspring is a BLX-alpha blend of its two parents rather than a copy
+    of the first parent."""
+
+    mutation_rate: float = 0.05
+    """Per-gene probability of Gaussian mutation."""
+
+    mutation_scale: float = 0.1
+    """Standard deviation of the Gaussian added to a mutated gene (gene + N(0, 1) / 10 in the
+    paper's eq. 9), in gene units where the gene range is [0, 1]."""
+
+    blx_alpha: float = 0.05
+    """BLX-alpha extension: the child's interval reaches ``alpha * |a - b|`` beyond each parent."""
+
+
+def sanitize_fitness(fitness: jax.Array) -> jax.Array:
+    """Map every non-finite value (NaN, and +inf from a diverged simulation) to ``-inf``.
+
+    Any shape; finite values are unchanged.
+    """
+    return jnp.where(jnp.isfinite(fitness), fitness, -jnp.inf)
+
+
+def blx_alpha(key: jax.Array, parent_a: jax.Array, parent_b: jax.Array, alpha) -> jax.Array:
+    """BLX-alpha crossover of one pair of genomes.
+
+    Each child gene is uniform in ``[min - alpha * I, max + alpha * I]`` with ``I = |a - b|``,
+    then clipped to ``[0, 1]``.
+
+    Args:
+        key: PRNG key.
+        parent_a, parent_b: parent genomes, shape (G,).
+        alpha: extension factor, scalar.
+
+    Returns:
+        Child genome, shape (G,).
+    """
+    low = jnp.minimum(parent_a, parent_b)
+    high = jnp.maximum(parent_a, parent_b)
+    extension = alpha * (high - low)
+    uniform = jax.random.uniform(key, parent_a.shape, dtype=parent_a.dtype)
+    child = (low - extension) + uniform * (high - low + 2.0 * extension)
+    return jnp.clip(child, 0.0, 1.0)
+
+
+def crossover(
+    key: jax.Array, parent_a: jax.Array, parent_b: jax.Array, crossover_rate, alpha
+) -> jax.Array:
+    """With probability ``crossover_rate`` the BLX-alpha child of the pair, else ``parent_a``.
+
+    Args:
+        key: PRNG key.
+        parent_a, parent_b: parent genomes, shape (G,).
+        crossover_rate: probability of blending, scalar.
+        alpha: BLX-alpha extension factor, scalar.
+
+    Returns:
+        Child genome, shape (G,).
+    """
+    key_decide, key_blend = jax.random.split(key)
+    do_cross = jax.random.bernoulli(key_decide, crossover_rate)
+    return jnp.where(do_cross, blx_alpha(key_blend, parent_a, parent_b, alpha), parent_a)
+
+
+def gaussian_mutation(key: jax.Array, genome: jax.Array, rate, scale) -> jax.Array:
+    """Add ``scale * N(0, 1)`` to each gene with probability ``rate``, then clip to ``[0, 1]``.
+
+    Args:
+        key: PRNG key.
+        genome: shape (G,).
+        rate: per-gene mutation probability, scalar.
+        scale: standard deviation of the added noise, scalar.
+
+    Returns:
+        Mutated genome, shape (G,).
+    """
+    key_mask, key_noise = jax.random.split(key)
+    mutate = jax.random.bernoulli(key_mask, rate, genome.shape)
+    noise = scale * jax.random.normal(key_noise, genome.shape, dtype=genome.dtype)
+    return jnp.clip(jnp.where(mutate, genome + noise, genome), 0.0, 1.0)
+
+
+def roulette_probabilities(fitness: jax.Array) -> jax.Array:
+    """Fitness-proportional selection probabilities that cope with any real fitness.
+
+    * If every finite fitness is positive, the probabilities are exactly proportional to it.
+    * Otherwise the fitness is shifted so that the worst finite value gets the small positive
+      weight ``0.01 * (max - min)`` (weight 1 for all when max == min, i.e. uniform).
+    * Non-finite values (``-inf``, NaN, +inf) get probability zero; if nothing is finite, the
+      result is uniform.
+
+    Args:
+        fitness: shape (P,).
+
+    Returns:
+        Probabilities, shape (P,), summing to 1.
+    """
+    fitness = sanitize_fitness(fitness)
+    finite = jnp.isfinite(fitness)
+    worst = jnp.min(jnp.where(finite, fitness, jnp.inf))
+    best = jnp.max(jnp.where(finite, fitness, -jnp.inf))
+    spread = best - worst
+    epsilon = jnp.where(spread > 0, 0.01 * spread, 1.0)
+    shift = jnp.where(worst > 0, 0.0, worst - epsilon)
+    weights = jnp.where(finite, fitness - shift, 0.0)
+    total = jnp.sum(weights)
+    uniform = jnp.full_like(weights, 1.0 / fitness.shape[0])
+    return jnp.where(total > 0, weights / jnp.where(total > 0, total, 1.0), uniform)
+
+
+def roulette_select(key: jax.Array, fitness: jax.Array, num: int) -> jax.Array:
+    """Draw ``num`` indices with replacement by :func:`roulette_probabilities`.
+
+    Args:
+        key: PRNG key.
+        fitness: shape (P,).
+        num: number of draws (static).
+
+    Returns:
+        Indices into the population, int32, shape (num,).
+    """
+    probabilities = roulette_probabilities(fitness)
+    indices = jax.random.choice(key, fitness.shape[0], (num,), replace=True, p=probabilities)
+    return indices.astype(jnp.int32)
+
+
+def elite_indices(fitness: jax.Array, num_elites: int) -> jax.Array:
+    """Indices of the ``num_elites`` best individuals, best first; non-finite ranks as worst.
+
+    Args:
+        fitness: shape (P,).
+        num_elites: number of elites (static).
+
+    Returns:
+        Indices, int32, shape (num_elites,).
+    """
+    _, indices = jax.lax.top_k(sanitize_fitness(fitness), num_elites)
+    return indices.astype(jnp.int32)
+
+
+@functools.partial(jax.jit, static_argnames="num_elites")
+def next_generation(
+    key: jax.Array,
+    population: jax.Array,
+    fitness: jax.Array,
+    params: GAParams,
+    num_elites: int,
+) -> jax.Array:
+    """One GA generation: elitism, roulette selection, BLX-alpha crossover, Gaussian mutation.
+
+    Rows ``[:num_elites]`` of the result are the best genomes copied unchanged (best first).
+    Each remaining row is a child of two roulette-selected parents: with probability
+    ``params.crossover_rate`` their BLX-alpha blend, else a copy of the first parent; the child
+    is then mutated gene by gene.
+
+    Args:
+        key: PRNG key.
+        population: genomes, shape (P, G), genes in [0, 1].
+        fitness: shape (P,), higher is better; non-finite values count as worst.
+        params: rates, see :class:`GAParams`.
+        num_elites: number of elites kept (static, 0 <= num_elites <= P).
+
+    Returns:
+        The next population, shape (P, G).
+    """
+    population_size = population.shape[0]
+    num_offspring = population_size - num_elites
+    key_select, key_cross, key_mutate = jax.random.split(key, 3)
+
+    with jax.named_scope("elitism"):
+        elites = population[elite_indices(fitness, num_elites)]
+    if num_offspring == 0:
+        return elites
+
+    with jax.named_scope("select_parents"):
+        parent_indices = roulette_select(key_select, fitness, 2 * num_offspring)
+        parent_indices = parent_indices.reshape(num_offspring, 2)
+        parents_a = population[parent_indices[:, 0]]
+        parents_b = population[parent_indices[:, 1]]
+
+    with jax.named_scope("crossover"):
+        children = jax.vmap(crossover, in_axes=(0, 0, 0, None, None))(
+            jax.random.split(key_cross, num_offspring),
+            parents_a,
+            parents_b,
+            params.crossover_rate,
+            params.blx_alpha,
+        )
+
+    with jax.named_scope("mutate"):
+        children = jax.vmap(gaussian_mutation, in_axes=(0, 0, None, None))(
+            jax.random.split(key_mutate, num_offspring),
+            children,
+            params.mutation_rate,
+            params.mutation_scale,
+        )
+
+    return jnp.concatenate([elites, children], axis=0)

@@ -1,0 +1,105 @@
+"""Robots: an MJCF generator, a parameter table, a joint map and a morphology edit, by name.
+
+A robot knows nothing of evolution. `get(name)` returns its `Robot` description; `Layout`
+holds the static indices into its compiled model that the rollout needs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from pinojax.robots import biped10
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    """A robot family: its MJCF as a function of its evolvable lengths, and its fixed parts."""
+
+    name: str
+    mjcf: Callable[..., str]
+    spec: object
+    length_names: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    joint_range_rad: tuple[tuple[float, float], ...]
+    fall_geoms: tuple[str, ...]
+    """Geoms (capsules) that end the episode when they touch the floor."""
+    foot_geoms: tuple[tuple[str, ...], ...]
+    """Per foot, the spheres that touch the floor."""
+    foot_sensors: tuple[str, ...]
+    """Per foot, a touch sensor [N]."""
+    upper_body: str
+    root_body: str
+
+    def compile(self, lengths=None, **mjcf_options) -> mujoco.MjModel:
+        """Native model of this robot with the given lengths [m] (nominal if None)."""
+        return mujoco.MjModel.from_xml_string(self.mjcf(lengths, self.spec, **mjcf_options))
+
+
+BIPED10 = Robot(
+    name="biped10",
+    mjcf=biped10.mjcf,
+    spec=biped10.DEFAULT_SPEC,
+    length_names=biped10.LENGTH_NAMES,
+    joint_names=biped10.JOINT_NAMES,
+    joint_range_rad=biped10.JOINT_RANGE_RAD,
+    fall_geoms=("pelvis", "upper_body", "l_hip", "l_thigh", "l_shank", "r_hip", "r_thigh",
+                "r_shank"),
+    foot_geoms=tuple(tuple(f"{side}_foot_c{i}" for i in range(4)) for side in "lr"),
+    foot_sensors=("l_touch", "r_touch"),
+    upper_body="upper_body",
+    root_body="pelvis",
+)
+
+REGISTRY = {BIPED10.name: BIPED10}
+
+
+def get(name: str) -> Robot:
+    """The registered robot called `name`; a one-line ValueError naming the choices otherwise."""
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown robot {name!r}; choose one of {', '.join(REGISTRY)}") from None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Layout:
+    """Static indices of a compiled robot model (numpy, never traced)."""
+
+    joint_qpos: np.ndarray      # (J,) qpos addresses of the actuated joints
+    joint_dof: np.ndarray       # (J,) qvel addresses
+    joint_low: np.ndarray       # (J,) [rad]
+    joint_high: np.ndarray      # (J,) [rad]
+    fall_geoms: np.ndarray      # (F,) capsule geom ids
+    foot_geoms: np.ndarray      # (2, S) sphere geom ids
+    foot_sensor_adr: np.ndarray  # (2,) sensordata addresses
+    upper_body: int
+    root_body: int
+    root_qpos: int              # address of the free joint's position
+    root_dof: int
+
+    @staticmethod
+    def from_model(robot: Robot, mj_model: mujoco.MjModel) -> "Layout":
+        def ids(kind, names):
+            return np.array([mujoco.mj_name2id(mj_model, kind, n) for n in names], dtype=np.int32)
+
+        joints = ids(mujoco.mjtObj.mjOBJ_JOINT, robot.joint_names)
+        sensors = ids(mujoco.mjtObj.mjOBJ_SENSOR, robot.foot_sensors)
+        root = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, robot.root_body)
+        root_joint = mj_model.body_jntadr[root]
+        return Layout(
+            joint_qpos=mj_model.jnt_qposadr[joints].astype(np.int32),
+            joint_dof=mj_model.jnt_dofadr[joints].astype(np.int32),
+            joint_low=mj_model.jnt_range[joints, 0].copy(),
+            joint_high=mj_model.jnt_range[joints, 1].copy(),
+            fall_geoms=ids(mujoco.mjtObj.mjOBJ_GEOM, robot.fall_geoms),
+            foot_geoms=np.stack([ids(mujoco.mjtObj.mjOBJ_GEOM, f) for f in robot.foot_geoms]),
+            foot_sensor_adr=mj_model.sensor_adr[sensors].astype(np.int32),
+            upper_body=mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, robot.upper_body),
+            root_body=root,
+            root_qpos=int(mj_model.jnt_qposadr[root_joint]),
+            root_dof=int(mj_model.jnt_dofadr[root_joint]),
+        )

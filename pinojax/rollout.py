@@ -1,0 +1,256 @@
+"""One genome's episode in MJX, and the metrics the experiments score it on.
+
+An episode is a `lax.while_loop` over chunks of control steps (each chunk a `lax.scan`): the
+loop ends when the robot has stopped (fallen, stalled, diverged) or the episode is over. Under
+`jax.vmap` over a population, the loop runs until every robot has stopped, so a batch whose
+robots all fall in the first second costs about a second of simulation, not the whole episode.
+
+A robot that has stopped keeps its metrics from the moment it stopped ("alive mask"). A robot
+whose state turns non-finite or explodes is flagged `diverged`, keeps its last finite metrics,
+and is scored worst by the objectives: quarantined, never a crash.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+import mujoco
+from mujoco import mjx
+
+from pinojax.config import SimConfig
+from pinojax.control.base import Controller, Observation
+from pinojax.control.pd import pd_torque
+from pinojax.robots import Layout
+
+_MJX_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+                    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+                    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class EpisodeMetrics:
+    """Per-episode results of one robot (add a leading (P,) axis for a population)."""
+
+    com_start_m: jax.Array          # (3,) centre of mass at the start
+    com_end_m: jax.Array            # (3,) centre of mass when the robot stopped or time ran out
+    torque_integral_nms: jax.Array  # integral of sum_i |tau_i| dt  [N*m*s]
+    angular_velocity_integral_rad: jax.Array  # integral of |upper-body angular velocity| dt [rad]
+    foot_lift_max_m: jax.Array      # highest lift of a foot above the floor [m]
+    power_max_w: jax.Array          # max over time of sum_i |tau_i qdot_i| [W]
+    energy_j: jax.Array             # integral of sum_i |tau_i qdot_i| dt [J]
+    tilt_max_deg: jax.Array         # largest tilt of the upper body from vertical [deg]
+    time_alive_s: jax.Array         # time until the robot stopped (or the episode length) [s]
+    fell: jax.Array                 # bool: a part other than the feet touched the floor
+    stalled: jax.Array              # bool: stayed in place for the stall time
+    diverged: jax.Array             # bool: NaN/Inf or exploding state, quarantined
+
+    @property
+    def distance_m(self) -> jax.Array:
+        """Horizontal distance of the centre of mass from its start (eq. 10) [m]."""
+        return jnp.linalg.norm(self.com_end_m[..., :2] - self.com_start_m[..., :2], axis=-1)
+
+    @property
+    def forward_m(self) -> jax.Array:
+        """Displacement of the centre of mass along +x [m]."""
+        return self.com_end_m[..., 0] - self.com_start_m[..., 0]
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class InitialState:
+    """The genome's initial posture and velocity (fig. 6 of the paper)."""
+
+    joint_angles_rad: jax.Array      # (J,)
+    root_velocity_m_s: jax.Array     # (2,) forward (x) and lateral (y) velocity
+
+
+def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
+    """A copy of `mj_model` with the timestep, integrator and solver settings of `sim`."""
+    mj_model = copy.deepcopy(mj_model)
+    mj_model.opt.timestep = sim.timestep_s
+    mj_model.opt.integrator = _MJX_INTEGRATORS[sim.integrator]
+    mj_model.opt.iterations = sim.solver_iterations
+    mj_model.opt.ls_iterations = sim.line_search_iterations
+    return mj_model
+
+
+def configure(mj_model: mujoco.MjModel, sim: SimConfig) -> mjx.Model:
+    """The MJX model of `mj_model` under the settings of `sim`."""
+    return mjx.put_model(with_options(mj_model, sim))
+
+
+def initial_data(model: mjx.Model, layout: Layout, initial: InitialState) -> mjx.Data:
+    """MJX data at the genome's initial posture, lowered until the lowest foot sphere touches."""
+    qpos = model.qpos0.at[layout.joint_qpos].set(initial.joint_angles_rad)
+    data = mjx.make_data(model).replace(qpos=qpos)
+    data = mjx.kinematics(model, data)
+    sphere_bottom = (data.geom_xpos[layout.foot_geoms, 2]
+                     - model.geom_size[layout.foot_geoms, 0])
+    qpos = qpos.at[layout.root_qpos + 2].add(-jnp.min(sphere_bottom))
+    qvel = jnp.zeros(model.nv, qpos.dtype).at[layout.root_dof:layout.root_dof + 2].set(
+        initial.root_velocity_m_s)
+    return mjx.forward(model, data.replace(qpos=qpos, qvel=qvel))
+
+
+def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
+    """What the controller sees in `data`."""
+    weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
+    return Observation(
+        joint_angles_rad=data.qpos[layout.joint_qpos],
+        joint_velocities_rad_s=data.qvel[layout.joint_dof],
+        foot_force_per_weight=data.sensordata[layout.foot_sensor_adr] / weight,
+        time_s=data.time)
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class _Carry:
+    data: mjx.Data
+    controller_state: object
+    metrics: EpisodeMetrics
+    alive: jax.Array
+    stall_anchor_m: jax.Array   # (2,) COM position the stall clock measures from
+    stall_anchor_s: jax.Array   # time the COM was last that far from the anchor
+    chunk: jax.Array
+
+
+def _health(model: mjx.Model, data: mjx.Data, layout: Layout, sim: SimConfig):
+    """(fell, diverged) for the state in `data`."""
+    geoms = layout.fall_geoms
+    axis_z = jnp.abs(data.geom_xmat[geoms, 2, 2])
+    lowest = (data.geom_xpos[geoms, 2] - axis_z * model.geom_size[geoms, 1]
+              - model.geom_size[geoms, 0])
+    fell = jnp.any(lowest < sim.fall_clearance_m)
+    finite = jnp.all(jnp.isfinite(data.qpos)) & jnp.all(jnp.isfinite(data.qvel))
+    diverged = ~finite | jnp.any(jnp.abs(data.qvel) > sim.max_speed)
+    return fell, diverged
+
+
+def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
+                 params, kp: float, kd: float, torque_limit: float, carry: _Carry) -> _Carry:
+    """One controller update and `sim.control_every` physics steps, metrics included."""
+    data, metrics = carry.data, carry.metrics
+    obs = observe(model, data, layout)
+    controller_state, targets = controller.step(params, carry.controller_state, obs,
+                                                sim.control_dt_s)
+    torque = pd_torque(targets, obs.joint_angles_rad, obs.joint_velocities_rad_s, kp, kd,
+                       torque_limit)
+    data = data.replace(ctrl=torque)
+
+    def physics_step(_, state):
+        data, torque_integral, energy, power_max = state
+        data = mjx.step(model, data)
+        power = jnp.sum(jnp.abs(torque * data.qvel[layout.joint_dof]))
+        return (data, torque_integral + jnp.sum(jnp.abs(torque)) * sim.timestep_s,
+                energy + power * sim.timestep_s, jnp.maximum(power_max, power))
+
+    zero = jnp.zeros((), data.qpos.dtype)
+    data, torque_integral, energy, power_max = jax.lax.fori_loop(
+        0, sim.control_every, physics_step, (data, zero, zero, zero))
+
+    # Health and the stall clock.
+    fell, diverged = _health(model, data, layout, sim)
+    com = data.subtree_com[layout.root_body]
+    moved = jnp.linalg.norm(com[:2] - carry.stall_anchor_m) > sim.stall_distance_m
+    anchor = jnp.where(moved, com[:2], carry.stall_anchor_m)
+    anchor_s = jnp.where(moved, data.time, carry.stall_anchor_s)
+    stalled = data.time - anchor_s >= sim.stall_time_s
+
+    # Accumulate while alive; a diverged step contributes nothing.
+    count = carry.alive & ~diverged
+    angular_speed = jnp.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6])
+    z_axis_z = data.xmat[layout.upper_body, 2, 2]
+    tilt = jnp.degrees(jnp.arccos(jnp.clip(z_axis_z, -1.0, 1.0)))
+    foot_bottom = (data.geom_xpos[layout.foot_geoms, 2]
+                   - model.geom_size[layout.foot_geoms, 0])  # (2, S)
+    foot_lift = jnp.max(jnp.min(foot_bottom, axis=1))
+
+    def keep(new, old):
+        return jnp.where(count, new, old)
+
+    metrics = EpisodeMetrics(
+        com_start_m=metrics.com_start_m,
+        com_end_m=keep(com, metrics.com_end_m),
+        torque_integral_nms=keep(metrics.torque_integral_nms + torque_integral,
+                                 metrics.torque_integral_nms),
+        angular_velocity_integral_rad=keep(
+            metrics.angular_velocity_integral_rad + angular_speed * sim.control_dt_s,
+            metrics.angular_velocity_integral_rad),
+        foot_lift_max_m=keep(jnp.maximum(metrics.foot_lift_max_m, foot_lift),
+                             metrics.foot_lift_max_m),
+        power_max_w=keep(jnp.maximum(metrics.power_max_w, power_max), metrics.power_max_w),
+        energy_j=keep(metrics.energy_j + energy, metrics.energy_j),
+        tilt_max_deg=keep(jnp.maximum(metrics.tilt_max_deg, tilt), metrics.tilt_max_deg),
+        time_alive_s=keep(data.time, metrics.time_alive_s),
+        fell=metrics.fell | (count & fell),
+        stalled=metrics.stalled | (count & ~fell & stalled),
+        diverged=metrics.diverged | (carry.alive & diverged),
+    )
+    alive = carry.alive & ~fell & ~stalled & ~diverged
+    return _Carry(data=data, controller_state=controller_state, metrics=metrics, alive=alive,
+                  stall_anchor_m=anchor, stall_anchor_s=anchor_s, chunk=carry.chunk)
+
+
+def _start(model, layout, controller, params, initial) -> _Carry:
+    data = initial_data(model, layout, initial)
+    com = data.subtree_com[layout.root_body]
+    zero = jnp.zeros((), data.qpos.dtype)
+    metrics = EpisodeMetrics(
+        com_start_m=com, com_end_m=com, torque_integral_nms=zero,
+        angular_velocity_integral_rad=zero, foot_lift_max_m=zero, power_max_w=zero,
+        energy_j=zero, tilt_max_deg=zero, time_alive_s=zero, fell=jnp.array(False),
+        stalled=jnp.array(False), diverged=jnp.array(False))
+    return _Carry(data=data, controller_state=controller.init(params), metrics=metrics,
+                  alive=jnp.array(True), stall_anchor_m=com[:2], stall_anchor_s=zero,
+                  chunk=jnp.array(0, jnp.int32))
+
+
+def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
+             params, initial: InitialState, *, kp: float, kd: float,
+             torque_limit: float) -> EpisodeMetrics:
+    """Roll out one genome's episode and return its metrics (vmap it over a population)."""
+    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
+                             torque_limit)
+
+    def chunk(carry):
+        carry = jax.lax.fori_loop(0, sim.control_steps_per_chunk, lambda _, c: step(c), carry)
+        return dataclasses.replace(carry, chunk=carry.chunk + 1)
+
+    def running(carry):
+        return carry.alive & (carry.chunk < sim.num_chunks)
+
+    with jax.named_scope("rollout"):
+        carry = jax.lax.while_loop(running, chunk,
+                                   _start(model, layout, controller, params, initial))
+    return carry.metrics
+
+
+def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
+               params, initial: InitialState, *, kp: float, kd: float, torque_limit: float,
+               steps: int | None = None):
+    """The full episode of one genome recorded every control step, for plots and videos.
+
+    Returns a dict of arrays with a leading (T,) axis: time_s, qpos, joint targets are not
+    stored; joint_angles_rad, foot_force_per_weight, alive, and the final EpisodeMetrics.
+    The robot keeps being simulated after it stops, so a video shows the fall.
+    """
+    steps = sim.control_steps if steps is None else steps
+    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
+                             torque_limit)
+
+    def body(carry, _):
+        carry = step(carry)
+        obs = observe(model, carry.data, layout)
+        return carry, {"time_s": carry.data.time, "qpos": carry.data.qpos,
+                       "joint_angles_rad": obs.joint_angles_rad,
+                       "foot_force_per_weight": obs.foot_force_per_weight,
+                       "alive": carry.alive}
+
+    carry, record = jax.lax.scan(body, _start(model, layout, controller, params, initial),
+                                 None, length=steps)
+    return record, carry.metrics
