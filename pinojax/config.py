@@ -34,6 +34,10 @@ class SimConfig:
     stall_distance_m: float = 0.01
     fall_clearance_m: float = 0.001
     """A part other than the feet closer than this to the floor counts as touching it."""
+    initial_penetration_m: float = 0.0003
+    """The lowest foot sphere starts this far into the floor: about the resting penetration of
+    the standing robot, so it neither drops nor jolts, and no contact starts at distance 0,
+    where round-off would decide whether it is active."""
     max_speed: float = 1000.0
     """Any joint or root velocity above this (rad/s or m/s), or a NaN, marks a diverged robot."""
 

@@ -23,14 +23,15 @@ from pinojax.rollout import with_options
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
-                         root_velocity_m_s) -> mujoco.MjData:
-    """MjData at the initial posture, lowered until the lowest foot sphere touches the floor."""
+                         root_velocity_m_s, penetration_m: float = 0.0) -> mujoco.MjData:
+    """MjData at the initial posture, lowered until the lowest foot sphere is `penetration_m`
+    into the floor (as `rollout.initial_data`)."""
     data = mujoco.MjData(mj_model)
     data.qpos[:] = mj_model.qpos0
     data.qpos[layout.joint_qpos] = np.asarray(joint_angles_rad)
     mujoco.mj_kinematics(mj_model, data)
     bottom = (data.geom_xpos[layout.foot_geoms, 2] - mj_model.geom_size[layout.foot_geoms, 0])
-    data.qpos[layout.root_qpos + 2] -= bottom.min()
+    data.qpos[layout.root_qpos + 2] -= bottom.min() + penetration_m
     data.qvel[:] = 0
     data.qvel[layout.root_dof:layout.root_dof + 2] = np.asarray(root_velocity_m_s)
     mujoco.mj_forward(mj_model, data)
@@ -54,7 +55,8 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     joint_angles_rad, foot_force_per_weight.
     """
     model = with_options(mj_model, sim)
-    data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s)
+    data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
+                                sim.initial_penetration_m)
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
     steps = sim.control_steps if steps is None else steps
     state = controller.init(params)

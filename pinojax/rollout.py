@@ -84,14 +84,16 @@ def configure(mj_model: mujoco.MjModel, sim: SimConfig) -> mjx.Model:
     return mjx.put_model(with_options(mj_model, sim))
 
 
-def initial_data(model: mjx.Model, layout: Layout, initial: InitialState) -> mjx.Data:
-    """MJX data at the genome's initial posture, lowered until the lowest foot sphere touches."""
+def initial_data(model: mjx.Model, layout: Layout, initial: InitialState,
+                 penetration_m: float = 0.0) -> mjx.Data:
+    """MJX data at the genome's initial posture, lowered until the lowest foot sphere is
+    `penetration_m` into the floor."""
     qpos = model.qpos0.at[layout.joint_qpos].set(initial.joint_angles_rad)
     data = mjx.make_data(model).replace(qpos=qpos)
     data = mjx.kinematics(model, data)
     sphere_bottom = (data.geom_xpos[layout.foot_geoms, 2]
                      - model.geom_size[layout.foot_geoms, 0])
-    qpos = qpos.at[layout.root_qpos + 2].add(-jnp.min(sphere_bottom))
+    qpos = qpos.at[layout.root_qpos + 2].add(-jnp.min(sphere_bottom) - penetration_m)
     qvel = jnp.zeros(model.nv, qpos.dtype).at[layout.root_dof:layout.root_dof + 2].set(
         initial.root_velocity_m_s)
     return mjx.forward(model, data.replace(qpos=qpos, qvel=qvel))
@@ -196,8 +198,8 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
                   stall_anchor_m=anchor, stall_anchor_s=anchor_s, chunk=carry.chunk)
 
 
-def _start(model, layout, controller, params, initial) -> _Carry:
-    data = initial_data(model, layout, initial)
+def _start(model, layout, sim, controller, params, initial) -> _Carry:
+    data = initial_data(model, layout, initial, sim.initial_penetration_m)
     com = data.subtree_com[layout.root_body]
     zero = jnp.zeros((), data.qpos.dtype)
     metrics = EpisodeMetrics(
@@ -226,7 +228,7 @@ def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Contr
 
     with jax.named_scope("rollout"):
         carry = jax.lax.while_loop(running, chunk,
-                                   _start(model, layout, controller, params, initial))
+                                   _start(model, layout, sim, controller, params, initial))
     return carry.metrics
 
 
@@ -251,6 +253,6 @@ def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Con
                        "foot_force_per_weight": obs.foot_force_per_weight,
                        "alive": carry.alive}
 
-    carry, record = jax.lax.scan(body, _start(model, layout, controller, params, initial),
+    carry, record = jax.lax.scan(body, _start(model, layout, sim, controller, params, initial),
                                  None, length=steps)
     return record, carry.metrics

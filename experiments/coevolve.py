@@ -1,0 +1,13 @@
+"""Co-evolve the biped's body and controller (the paper's experiment B).
+
+    python experiments/coevolve.py --preset quick
+    python experiments/coevolve.py --pop 100 --generations 300
+    python experiments/coevolve.py --resume runs/<name>
+"""
+
+import sys
+
+from pinojax.cli import coevolve_main
+
+if __name__ == "__main__":
+    sys.exit(coevolve_main())

@@ -1,0 +1,5 @@
+import sys
+
+from pinojax.cli import main
+
+sys.exit(main())

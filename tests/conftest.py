@@ -1,0 +1,58 @@
+"""Shared fixtures. Physics checks against the C engine run in float64, so the whole suite does.
+
+Compiled MJX functions are expensive on a CPU (tens of seconds), so they are built once per
+session and shared between tests.
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from pinojax import morphology, rollout  # noqa: E402
+from pinojax.config import SimConfig  # noqa: E402
+from pinojax.control import cpg_walker  # noqa: E402
+from pinojax.robots import BIPED10, Layout  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def biped():
+    """Nominal native model, its layout, morphology index and the walking controller."""
+    mj_model = BIPED10.compile()
+    layout = Layout.from_model(BIPED10, mj_model)
+    return dict(mj_model=mj_model, layout=layout,
+                index=morphology.MorphologyIndex.from_model(mj_model),
+                controller=cpg_walker.make(layout.joint_low, layout.joint_high),
+                pd=dict(kp=BIPED10.spec.kp_nm_per_rad, kd=BIPED10.spec.kd_nms_per_rad,
+                        torque_limit=BIPED10.spec.torque_limit_nm))
+
+
+def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1):
+    """A hand-set oscillating controller (hip=knee=roll=0 holds the legs straight)."""
+    f = lambda x: jnp.asarray(x, jnp.float64)  # noqa: E731
+    inhibit = np.array([[0, 2.5, 0, 0], [2.5, 0, 0, 0], [0, 0, 0, 2.5], [0, 0, 2.5, 0]])
+    return cpg_walker.CPGWalkerParams(
+        intra_leg_weights=f(inhibit), inter_leg_weights=f([1.0, 1.0, 0.0, 0.0]),
+        time_constant_s=f(0.1), adaptation_time_constant_s=f(0.2), beta=f(2.5),
+        tonic_input=f(1.0), slope=f(5.0), hip_gain_rad=f(hip), knee_gain_rad=f(knee),
+        angle_feedback=f(np.full(4, feedback)), force_feedback=f(np.full(4, 2 * feedback)),
+        roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0))
+
+
+#: 1 ms Euler; stalls never end an episode, so standing robots run to the end.
+PHYSICS_SIM = SimConfig(episode_s=1.0, stall_time_s=1e3)
+
+
+@pytest.fixture(scope="session")
+def trajectory_fn(biped):
+    """jit(model, params, initial) -> (record, metrics) over 1 s at 1 ms, compiled once."""
+    return jax.jit(lambda m, p, i: rollout.trajectory(
+        m, biped["layout"], PHYSICS_SIM, biped["controller"], p, i, **biped["pd"]))
+
+
+@pytest.fixture(scope="session")
+def nominal_mjx(biped):
+    return rollout.configure(biped["mj_model"], PHYSICS_SIM)

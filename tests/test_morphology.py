@@ -1,0 +1,65 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pinojax import morphology
+from pinojax.robots import BIPED10, biped10, get
+
+
+@pytest.fixture(scope="module")
+def edit_fn(biped, nominal_mjx):
+    return jax.jit(lambda lengths: morphology.edit_model(nominal_mjx, biped["index"], lengths))
+
+
+def random_lengths(rng):
+    thigh, shank = rng.uniform(0.04, 0.24, size=2)
+    return biped10.lengths_from_leg(thigh, shank)
+
+
+@pytest.mark.parametrize("trial", range(4))
+def test_edited_model_matches_compiled_mjcf(edit_fn, trial):
+    lengths = random_lengths(np.random.default_rng(trial))
+    edited = edit_fn(jnp.array(lengths))
+    reference = BIPED10.compile(lengths)
+    for field in morphology.EDITED_FIELDS:
+        ours, theirs = np.asarray(getattr(edited, field)), getattr(reference, field)
+        scale = np.maximum(np.abs(theirs), 1e-9)
+        assert np.max(np.abs(ours - theirs) / scale) <= 1e-6, field
+    assert float(edited.stat.meaninertia) == pytest.approx(reference.stat.meaninertia, rel=1e-6)
+
+
+def test_derived_constants_change_with_lengths(edit_fn):
+    short = edit_fn(jnp.array(biped10.lengths_from_leg(0.05, 0.05)))
+    long = edit_fn(jnp.array(biped10.lengths_from_leg(0.22, 0.22)))
+    assert not np.allclose(short.dof_invweight0, long.dof_invweight0, rtol=1e-3)
+    assert not np.allclose(short.body_subtreemass, long.body_subtreemass, rtol=1e-3)
+
+
+def test_batched_models_carry_each_genome(biped, nominal_mjx):
+    lengths = jnp.array([biped10.lengths_from_leg(0.1, 0.08), biped10.lengths_from_leg(0.2, 0.15)])
+    models, in_axes = morphology.build_models(nominal_mjx, biped["index"], lengths)
+    assert models.body_mass.shape == (2, nominal_mjx.nbody)
+    assert in_axes.body_mass == 0 and in_axes.geom_friction is None
+    for k in range(2):
+        ref = BIPED10.compile(tuple(np.asarray(lengths[k])))
+        np.testing.assert_allclose(models.body_subtreemass[k], ref.body_subtreemass, rtol=1e-9)
+
+
+@pytest.mark.parametrize("lengths, words", [
+    ((0.514, -0.1, 0.38), "at least"),
+    ((0.9, 0.2, 0.2), "must equal 1.074"),
+    ((0.5, 0.1), "expected 3 lengths"),
+])
+def test_bad_lengths_are_one_line_errors(lengths, words):
+    with pytest.raises(ValueError) as error:
+        BIPED10.compile(lengths)
+    assert words in str(error.value) and "\n" not in str(error.value)
+
+
+def test_unknown_names_list_the_choices():
+    with pytest.raises(ValueError, match="choose one of biped10"):
+        get("atlas")
+    from pinojax.config import SimConfig
+    with pytest.raises(ValueError, match="euler, rk4, implicitfast"):
+        SimConfig(integrator="implicit")

@@ -1,0 +1,125 @@
+"""The MJX rollout against the C engine, and the episode bookkeeping (falls, NaN, limits)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import PHYSICS_SIM, controller_params
+from pinojax import morphology, objectives, replay, rollout
+from pinojax.control import matsuoka
+from pinojax.control.pd import pd_torque
+from pinojax.robots import BIPED10, biped10
+
+LENGTHS = biped10.lengths_from_leg(0.12, 0.09)  # not the nominal robot: the edit is exercised
+
+
+def compare_with_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):
+    edited = morphology.edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
+    initial = rollout.InitialState(jnp.asarray(joints, float), jnp.asarray(velocity, float))
+    record, _ = trajectory_fn(edited, params, initial)
+    native = replay.native_trajectory(
+        BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
+        joints, velocity, steps=steps, **biped["pd"])
+    mjx_qpos = np.asarray(record["qpos"])[:steps]
+    return mjx_qpos, native["qpos"], np.asarray(record["alive"])[:steps]
+
+
+def test_standing_matches_native_for_one_second(biped, nominal_mjx, trajectory_fn):
+    ours, native, alive = compare_with_native(
+        biped, nominal_mjx, trajectory_fn, controller_params(0, 0, 0, 0), np.zeros(10),
+        [0.0, 0.0], steps=1000)
+    assert np.max(np.abs(ours - native)) <= 1e-6
+    assert alive.all()
+    assert abs(ours[-1, 2] - ours[0, 2]) < 0.01  # still upright: the pelvis did not drop
+
+
+def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_fn):
+    joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]
+    ours, native, _ = compare_with_native(
+        biped, nominal_mjx, trajectory_fn, controller_params(1.2, 1.0, 0.2, 0.5), joints,
+        [1.0, 0.2], steps=500)
+    assert np.max(np.abs(ours - native)) <= 1e-6
+    # It really is falling: the pelvis dropped by several centimetres in 0.5 s.
+    assert ours[0, 2] - ours[-1, 2] > 0.03
+
+
+@pytest.fixture(scope="module")
+def batch_metrics(biped, nominal_mjx):
+    """Four robots in one vmapped rollout: standing, pushed over, NaN start, walking gait."""
+    lengths = jnp.array([LENGTHS] * 4)
+    models, in_axes = morphology.build_models(nominal_mjx, biped["index"], lengths)
+    stand, walk = controller_params(0, 0, 0, 0), controller_params()
+    params = jax.tree_util.tree_map(lambda *x: jnp.stack(x), stand, stand, stand, walk)
+    joints = jnp.zeros((4, 10))
+    velocity = jnp.array([[0.0, 0.0], [2.5, 0.0], [jnp.nan, 0.0], [0.3, 0.0]])
+    sim = PHYSICS_SIM
+    run = jax.jit(jax.vmap(lambda m, p, i: rollout.simulate(
+        m, biped["layout"], sim, biped["controller"], p, i, **biped["pd"]),
+        in_axes=(in_axes, 0, 0)))
+    return run(models, params, rollout.InitialState(joints, velocity))
+
+
+def test_standing_robot_is_not_fallen(batch_metrics):
+    assert not bool(batch_metrics.fell[0]) and not bool(batch_metrics.diverged[0])
+    assert float(batch_metrics.time_alive_s[0]) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_pushed_robot_is_flagged_fallen(batch_metrics):
+    assert bool(batch_metrics.fell[1])
+    assert float(batch_metrics.time_alive_s[1]) < 1.0
+    assert float(batch_metrics.tilt_max_deg[1]) > 30
+
+
+def test_nan_genome_is_quarantined(batch_metrics):
+    assert bool(batch_metrics.diverged[2])
+    fitness = objectives.evaluate(["distance", "efficiency"], batch_metrics)
+    assert np.all(np.isneginf(np.asarray(fitness[2])))
+    assert np.all(np.isfinite(np.asarray(fitness)[[0, 1, 3]]))
+    # Its neighbours in the batch are untouched by the NaN.
+    assert np.isfinite(np.asarray(batch_metrics.energy_j)).all()
+
+
+def test_metrics_are_physical(batch_metrics):
+    m = batch_metrics
+    assert np.all(np.asarray(m.torque_integral_nms)[[0, 1, 3]] >= 0)
+    # Sum |tau| can never exceed 10 joints x the torque limit, so neither can its integral.
+    assert np.all(np.asarray(m.torque_integral_nms) <= 10 * 2.942 * np.asarray(m.time_alive_s)
+                  + 1e-9)
+    assert float(m.distance_m[1]) > float(m.distance_m[0])
+
+
+def test_pd_never_exceeds_the_torque_limit():
+    key_t, key_q, key_v = jax.random.split(jax.random.key(0), 3)
+    target = 10 * jax.random.normal(key_t, (1000, 10))
+    angle = 10 * jax.random.normal(key_q, (1000, 10))
+    velocity = 100 * jax.random.normal(key_v, (1000, 10))
+    torque = pd_torque(target, angle, velocity, 30.0, 0.3, 2.942)
+    assert float(jnp.max(jnp.abs(torque))) <= 2.942
+    assert float(jnp.max(jnp.abs(torque))) == pytest.approx(2.942)  # it does saturate
+    small = pd_torque(jnp.array([0.01]), jnp.array([0.0]), jnp.array([0.0]), 30.0, 0.3, 2.942)
+    assert float(small[0]) == pytest.approx(0.3)
+
+
+def oscillation_period(T, T_adapt, seconds=8.0, dt=1e-3):
+    weights = jnp.array([[0.0, 2.5], [2.5, 0.0]])
+    params = matsuoka.MatsuokaParams(weights, T, T_adapt, 2.5, 1.0, 10.0)
+
+    def body(state, _):
+        state = matsuoka.step(params, state, jnp.zeros(2), dt)
+        y = matsuoka.output(params, state)
+        return state, y[0] - y[1]
+
+    _, out = jax.lax.scan(body, matsuoka.init(jnp.array([0.1, 0.0])), None,
+                          length=int(seconds / dt))
+    out = np.asarray(out)[int(3.0 / dt):]  # skip the transient
+    rising = np.where((out[:-1] < 0) & (out[1:] >= 0))[0]
+    assert len(rising) >= 3, "the network does not oscillate"
+    assert out.std() > 0.3
+    return np.diff(rising).mean() * dt
+
+
+def test_oscillator_period_grows_with_both_time_constants():
+    base = oscillation_period(0.05, 0.1)
+    assert oscillation_period(0.1, 0.1) > 1.2 * base
+    assert oscillation_period(0.05, 0.3) > 1.2 * base
