@@ -1,0 +1,158 @@
+"""The co-evolution run end to end: determinism, resume, the run folder, and bad input."""
+
+import csv
+import dataclasses
+import json
+
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from pinojax import cli, runner
+from pinojax.config import SimConfig
+from pinojax.io.checkpoint import Checkpointer
+
+TINY = runner.RunConfig(
+    ga=runner.GAConfig(population_size=8, generations=4),
+    sim=SimConfig(timestep_s=0.002, episode_s=0.3),
+    checkpoint_every=1, preset="quick")
+
+FITNESS_COLUMNS = ("fitness/best", "fitness/mean", "fitness/std", "episode/distance_best_m")
+
+
+def read_history(folder):
+    with open(folder / "history.csv", newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def final_state(folder, config):
+    problem = runner.problem_for(config.sim, config.robot)
+    template = runner.initial_state(config, problem)
+    metadata = config.fingerprint(problem.genome.fingerprint())
+    return Checkpointer(folder, metadata).restore(template)[1]
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("runs") / "full"
+    runner.run(TINY, folder, progress=False, log=lambda *_: None)
+    return folder
+
+
+def test_run_writes_every_file(full_run):
+    for name in ("config.json", "history.csv", "best/genome.json", "best/robot.xml",
+                 "best/trajectory.npz", "figures/fitness.png", "figures/morphology.png"):
+        assert (full_run / name).is_file() and (full_run / name).stat().st_size > 0, name
+    assert len(read_history(full_run)) == TINY.ga.generations
+    assert sorted(int(p.name) for p in (full_run / "checkpoints").iterdir())[-1] == 4
+
+
+def test_robot_xml_compiles_with_the_decoded_lengths(full_run):
+    best = json.loads((full_run / "best" / "genome.json").read_text())
+    model = mujoco.MjModel.from_xml_path(str(full_run / "best" / "robot.xml"))
+    lengths = best["lengths_m"]
+    thigh = model.geom(model.geom("l_thigh").id)
+    assert thigh.size[1] * 2 == pytest.approx(lengths["thigh"], rel=1e-9)
+    upper = model.body("upper_body").id
+    assert model.body_mass[upper] == pytest.approx(4.557 * lengths["upper_body"], rel=1e-9)
+    assert lengths["upper_body"] + 2 * (lengths["thigh"] + lengths["shank"]) == pytest.approx(1.074)
+    assert best["decoded"]["thigh_m"][0] == pytest.approx(lengths["thigh"])
+
+
+def test_best_fitness_never_decreases_and_matches_replayed_episode(full_run):
+    rows = read_history(full_run)
+    best = json.loads((full_run / "best" / "genome.json").read_text())
+    assert best["fitness"] == pytest.approx(max(r["fitness/best"] for r in rows))
+    # The recorded episode of the best genome reproduces its fitness (distance, eq. 10).
+    assert best["episode"]["distance_m"] == pytest.approx(best["fitness"], rel=1e-9)
+
+
+def test_same_seed_same_run(full_run, tmp_path):
+    runner.run(TINY, tmp_path / "again", progress=False, log=lambda *_: None)
+    a, b = read_history(full_run), read_history(tmp_path / "again")
+    for column in FITNESS_COLUMNS:
+        assert [r[column] for r in a] == [r[column] for r in b]
+
+
+def test_resume_equals_uninterrupted(full_run, tmp_path):
+    half = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
+    folder = tmp_path / "split"
+    runner.run(half, folder, progress=False, log=lambda *_: None)
+    assert cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--no-progress",
+                              "--no-render"]) == 0
+    a, b = read_history(full_run), read_history(folder)
+    assert [r["generation"] for r in b] == [0, 1, 2, 3]
+    for column in FITNESS_COLUMNS:
+        assert [r[column] for r in a] == [r[column] for r in b]
+    whole, split = final_state(full_run, TINY), final_state(folder, TINY)
+    np.testing.assert_array_equal(np.asarray(whole.population), np.asarray(split.population))
+    np.testing.assert_array_equal(np.asarray(whole.best_genome), np.asarray(split.best_genome))
+
+
+def test_different_seed_differs(full_run, tmp_path):
+    other = dataclasses.replace(TINY, seed=1)
+    runner.run(other, tmp_path / "seed1", progress=False, log=lambda *_: None)
+    assert ([r["fitness/mean"] for r in read_history(full_run)]
+            != [r["fitness/mean"] for r in read_history(tmp_path / "seed1")])
+
+
+def run_cli(capsys, *argv):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.coevolve_main(list(argv))
+    err = capsys.readouterr().err.strip()
+    return exit_info.value.code, err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--no-such-flag"], "unrecognized arguments"),
+    (["--pop", "1"], "population size must be at least 2"),
+    (["--mutation-rate", "1.5"], "mutation rate must be in [0, 1]"),
+    (["--crossover-rate", "-0.1"], "crossover rate must be in [0, 1]"),
+    (["--integrator", "implicit"], "unknown integrator"),
+    (["--objective", "speed"], "unknown objective"),
+    (["--out", "/proc/pinojax-run"], "/proc/pinojax-run"),
+])
+def test_bad_input_is_one_line_error(capsys, argv, words):
+    code, err = run_cli(capsys, *argv, "--no-progress", "--no-render")
+    assert code == 2
+    assert words in err and "Traceback" not in err and len(err.splitlines()) == 1, err
+
+
+def test_resume_of_a_folder_that_is_not_a_run(capsys, tmp_path):
+    code, err = run_cli(capsys, "--resume", str(tmp_path), "--no-progress")
+    assert code == 2 and "not a pinojax run folder" in err and len(err.splitlines()) == 1
+
+
+def test_existing_run_is_never_overwritten(capsys, full_run):
+    before = (full_run / "history.csv").read_bytes()
+    code, err = run_cli(capsys, "--out", str(full_run), "--pop", "8", "--no-progress")
+    assert code == 2 and "already holds a run" in err
+    assert (full_run / "history.csv").read_bytes() == before
+
+
+def test_describe_genome_lists_every_segment(capsys):
+    assert cli.coevolve_main(["--describe-genome"]) == 0
+    out = capsys.readouterr().out
+    for name in ("thigh_m", "shank_m", "intra_leg_weights", "initial_vx_m_s"):
+        assert name in out
+    assert "42 genes in all" in out
+
+
+def test_seeds_run_independently_in_one_program(tmp_path):
+    two = dataclasses.replace(TINY, seeds=2, ga=dataclasses.replace(TINY.ga, generations=2))
+    runner.run(two, tmp_path / "two", progress=False, log=lambda *_: None)
+    rows = read_history(tmp_path / "two")
+    assert sorted({r["seed"] for r in rows}) == [0, 1]
+    seed0 = [r["fitness/mean"] for r in rows if r["seed"] == 0]
+    seed1 = [r["fitness/mean"] for r in rows if r["seed"] == 1]
+    assert seed0 != seed1
+    # Seed 0 of a two-seed run is the single-seed run of seed 0 (same first generations).
+    single = [r["fitness/mean"] for r in read_history_two(tmp_path)]
+    assert single == pytest.approx(seed0, rel=1e-9)  # vmapping reorders float sums only
+
+
+def read_history_two(tmp_path):
+    one = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
+    runner.run(one, tmp_path / "one", progress=False, log=lambda *_: None)
+    return read_history(tmp_path / "one")
