@@ -8,9 +8,10 @@ For each population size P the benchmark measures
   and stalls are switched off (`fall_clearance_m=-1e9`, `stall_time_s=1e9`) so that every
   robot runs the whole episode and the batched while loop never ends early: the number measured
   is raw step throughput of the production rollout (controller, PD law and metrics included).
-  float32. Compile time (lower + compile) is reported apart from run time; the run time is the
-  best of `--repeats` evaluations, each ended by `block_until_ready`. That run time is also the
-  "generation time": wall seconds to evaluate the whole population for one full episode.
+  float32 (the JAX default; the benchmark never switches x64 on). Compile time (lower +
+  compile) is reported apart from run time; the run time is the best of `--repeats`
+  evaluations, each ended by `block_until_ready`. That run time is also the "generation time":
+  wall seconds to evaluate the whole population for one full episode.
 - **native**: the C engine through `mujoco.rollout.Rollout` with one thread per CPU core, on
   models compiled from the MJCF of the population's first (up to 64) morphologies with the same
   timestep, integrator and solver settings, from the same initial states, for the same number of
@@ -330,6 +331,7 @@ def benchmark_mjx(setup: Setup, config: BenchmarkConfig, population_size: int, l
         # If every robot diverged the loop stopped early and steps_per_s is overstated.
         "simulated_s_max": float(alive_s.max()),
         "output_sharding": str(metrics.time_alive_s.sharding),
+        "dtype": str(models.qpos0.dtype),
     }
 
 
@@ -356,7 +358,8 @@ def benchmark_native(setup: Setup, config: BenchmarkConfig, population_size: int
     nstate = mujoco.mj_stateSize(compiled[0], full)
     state0 = np.empty((population_size, nstate))
     for i, model in enumerate(models):
-        data = initial_state_native(model, setup.layout, angles[i], velocity[i])
+        data = initial_state_native(model, setup.layout, angles[i], velocity[i],
+                                    sim.initial_penetration_m)
         mujoco.mj_getState(model, data, state0[i], full)
 
     # Controls and output buffers per call: the episode is cut into calls of `chunk` steps
@@ -427,6 +430,7 @@ def describe_device() -> dict:
         "device_count": len(devices), "devices": [str(d) for d in devices],
         "host_cpu": cpu_model, "host_cpu_count": os.cpu_count(),
         "platform": platform.platform(), "python": sys.version.split()[0],
+        "jax_float": str(jnp.zeros(()).dtype),  # float32 unless x64 was switched on
     }
 
 
@@ -483,7 +487,8 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
         f"steps/s = physics steps x robots / best wall seconds of {config.repeats}; "
         f"gen s = that best time (one population, full episode of "
         f"{config.physics_steps} steps = {config.physics_steps * sim.timestep_s:g} s).",
-        f"MJX: {device['device_kind']} x{config.devices or 1}, float32, rollout.simulate "
+        f"MJX: {device['device_kind']} x{config.devices or 1}, {device['jax_float']}, "
+        f"rollout.simulate "
         f"vmapped (CPG controller, PD, metrics), falls/stalls disabled; compile = lower+compile.",
         f"physics: {sim.integrator}, dt {sim.timestep_s:g} s, solver {sim.solver_iterations} "
         f"iterations / {sim.line_search_iterations} line search.",

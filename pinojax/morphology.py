@@ -134,7 +134,7 @@ def derived_constants(model: mjx.Model) -> dict[str, jax.Array]:
 
     body_inv = jnp.concatenate([
         jnp.zeros((1, 2), mass_matrix.dtype),
-        jnp.stack([body_weight(b) for b in range(1, model.nbody)]),
+        jax.vmap(body_weight)(jnp.arange(1, model.nbody)),
     ])
 
     # Dofs: diagonal of M^-1, averaged over the 3 translations and 3 rotations of a free joint.

@@ -43,6 +43,8 @@ def test_tiny_run_writes_positive_throughput(benchmark, tmp_path, capsys):
     assert report["config"]["physics_steps"] == 20
     assert report["versions"]["mujoco"] == mujoco.__version__
     assert report["device"]["backend"] == jax.default_backend()
+    # conftest.py switches x64 on for the suite; the benchmark records what it ran in.
+    assert row["mjx"]["dtype"] == report["device"]["jax_float"]
     assert "MJX/native" in capsys.readouterr().out
 
 
