@@ -35,6 +35,7 @@ _RUN_FLAGS = {
     "--seed": (None, "seed", int, "random seed of the run"),
     "--seeds": (None, "seeds", int, "independent evolutions run together (seed, seed+1, ...)"),
     "--checkpoint-every": (None, "checkpoint_every", int, "generations between checkpoints"),
+    "--devices": (None, "devices", int, "shard the population over this many JAX devices"),
 }
 
 
@@ -91,7 +92,7 @@ def coevolve_main(argv=None) -> int:
         from pinojax.io.checkpoint import CheckpointError  # noqa: F401 (imported for except)
 
         if args.resume is not None:
-            given = [f for f in _RUN_FLAGS if f != "--generations"
+            given = [f for f in _RUN_FLAGS if f not in ("--generations", "--devices")
                      and getattr(args, f[2:].replace("-", "_")) is not None]
             if given or args.out is not None:
                 parser.error(f"{', '.join(given + (['--out'] if args.out else []))} cannot be "
@@ -100,6 +101,8 @@ def coevolve_main(argv=None) -> int:
             if args.generations is not None:
                 config = dataclasses.replace(
                     config, ga=dataclasses.replace(config.ga, generations=args.generations))
+            if args.devices is not None:
+                config = dataclasses.replace(config, devices=args.devices)
             out = args.resume
         else:
             config = _config_from_args(args)

@@ -17,6 +17,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from pinojax import evolve, objectives
 from pinojax.coevolution import CoevolutionProblem
@@ -78,12 +79,19 @@ class RunConfig:
     """Independent evolutions run together (vmapped), seeds seed .. seed+seeds-1."""
     checkpoint_every: int = 10
     """Generations between checkpoints (one is also written at the end and on Ctrl-C)."""
+    devices: int = 1
+    """Shard the population over this many JAX devices (the results do not depend on it)."""
     preset: str = "default"
 
     def __post_init__(self):
         objectives.check_names(self.objective)
         if self.seeds < 1:
             raise ValueError(f"seeds must be at least 1, got {self.seeds}")
+        if self.devices < 1:
+            raise ValueError(f"devices must be at least 1, got {self.devices}")
+        if self.devices > 1 and self.ga.population_size % self.devices:
+            raise ValueError(f"population size {self.ga.population_size} is not divisible by "
+                             f"{self.devices} devices")
         if self.checkpoint_every < 1:
             raise ValueError(f"checkpoint interval must be at least 1, got {self.checkpoint_every}")
 
@@ -159,18 +167,41 @@ def problem_for(sim: SimConfig, robot: str = "biped10") -> CoevolutionProblem:
     return CoevolutionProblem(sim)
 
 
+def state_sharding(devices: int):
+    """Shardings of the (seeds,)-batched EvolutionState: population axis over `devices`.
+
+    The population axis is the only one split (a 1-D mesh named 'population'); XLA inserts the
+    gathers that selection needs. None for a single device.
+    """
+    if devices == 1:
+        return None
+    available = jax.devices()
+    if devices > len(available):
+        raise ValueError(f"{devices} devices asked for, but only {len(available)} "
+                         f"{available[0].platform} device(s) are visible")
+    mesh = Mesh(np.array(available[:devices]), ("population",))
+    split = NamedSharding(mesh, PartitionSpec(None, "population"))
+    whole = NamedSharding(mesh, PartitionSpec())
+    return evolve.EvolutionState(population=split, best_genome=whole, best_fitness=whole,
+                                 generation=whole, key=whole)
+
+
 @functools.lru_cache(maxsize=8)
 def compiled_step(sim: SimConfig, robot: str, objective: str, population_size: int,
-                  seeds: int, num_elites: int, genome_size: int):
-    """The compiled (seeds-vmapped) generation step and its compile time [s]."""
+                  seeds: int, num_elites: int, genome_size: int, devices: int = 1):
+    """The compiled (seeds-vmapped, optionally sharded) generation step and its compile time."""
     problem = problem_for(sim, robot)
+    sharding = state_sharding(devices)
     step = jax.jit(jax.vmap(
         lambda s, p: evolve.generation_step(s, p, problem=problem, objective=objective,
                                             num_elites=num_elites),
-        in_axes=(0, None)))
+        in_axes=(0, None)), out_shardings=None if sharding is None else (sharding, None))
     state = jax.eval_shape(lambda: jax.vmap(
         lambda k: evolve.init_state(k, population_size, genome_size))(
             jax.vmap(jax.random.key)(jnp.arange(seeds))))
+    if sharding is not None:
+        state = jax.tree_util.tree_map(
+            lambda x, s: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=s), state, sharding)
     t0 = time.perf_counter()
     compiled = step.lower(state, GAConfig().params()).compile()
     return compiled, time.perf_counter() - t0
@@ -197,9 +228,14 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     ga_params = config.ga.params()
     compiled, compile_s = compiled_step(config.sim, config.robot, config.objective,
                                         config.ga.population_size, config.seeds,
-                                        config.ga.num_elites, problem.genome.size)
+                                        config.ga.num_elites, problem.genome.size,
+                                        config.devices)
+    sharding = state_sharding(config.devices)
+    if sharding is not None:
+        state = jax.device_put(state, sharding)
     log(f"compiled the generation step in {compile_s:.1f} s "
-        f"({config.seeds} x {config.ga.population_size} robots, {jax.devices()[0].platform})")
+        f"({config.seeds} x {config.ga.population_size} robots on {config.devices} "
+        f"{jax.devices()[0].platform} device(s))")
 
     bar = _progress_bar(progress, start, config.ga.generations)
     generation = start
