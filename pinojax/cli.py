@@ -89,7 +89,6 @@ def coevolve_main(argv=None) -> int:
             print(LAYOUT.describe())
             return 0
         from pinojax import runner
-        from pinojax.io.checkpoint import CheckpointError  # noqa: F401 (imported for except)
 
         if args.resume is not None:
             given = [f for f in _RUN_FLAGS if f not in ("--generations", "--devices")

@@ -19,7 +19,6 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import mujoco
-import numpy as np
 from mujoco import mjx
 
 from pinojax.robots import biped10
@@ -166,7 +165,7 @@ def build_models(model: mjx.Model, index: MorphologyIndex, lengths: jax.Array,
 
     Only the edited fields carry the population axis; everything else stays shared.
     """
-    batched = jax.vmap(lambda l: edit_model(model, index, l, spec))(lengths)
+    batched = jax.vmap(lambda one: edit_model(model, index, one, spec))(lengths)
     in_axes = jax.tree_util.tree_map(lambda _: None, model)
     in_axes = in_axes.tree_replace({name: 0 for name in EDITED_FIELDS + ("stat.meaninertia",)})
     shared = model.tree_replace({name: getattr(batched, name) for name in EDITED_FIELDS})

@@ -77,3 +77,115 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
         record["joint_angles_rad"].append(data.qpos[layout.joint_qpos].copy())
         record["foot_force_per_weight"].append(data.sensordata[layout.foot_sensor_adr] / weight)
     return {k: np.asarray(v) for k, v in record.items()}
+
+
+# --------------------------------------------------------------------------------------------
+# Episode metrics in NumPy, mirroring `rollout.control_step` (helpers for `pinojax.show`)
+# --------------------------------------------------------------------------------------------
+
+
+def native_health(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout,
+                  sim: SimConfig) -> tuple[bool, bool]:
+    """(fell, diverged) of the state in `data`, by the rules of `rollout._health`.
+
+    Fell: the lowest point of any fall capsule (centre height minus |axis_z| x half-length
+    minus radius) is below `sim.fall_clearance_m`. Diverged: a non-finite qpos/qvel or a speed
+    above `sim.max_speed`. Like the rollout, it reads the kinematics that `mj_step` left in
+    `data` (computed before its last integration).
+    """
+    geoms = layout.fall_geoms
+    axis_z = np.abs(data.geom_xmat[geoms, 8])  # xmat is row-major (9,): element [2, 2]
+    lowest = (data.geom_xpos[geoms, 2] - axis_z * model.geom_size[geoms, 1]
+              - model.geom_size[geoms, 0])
+    fell = bool(np.any(lowest < sim.fall_clearance_m))
+    finite = bool(np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+    diverged = (not finite) or bool(np.any(np.abs(data.qvel) > sim.max_speed))
+    return fell, diverged
+
+
+def native_metrics_start(data: mujoco.MjData, layout: Layout) -> dict:
+    """Metrics at the initial state (after `mj_forward`): as `rollout._start`."""
+    com = data.subtree_com[layout.root_body].copy()
+    return {"com_start_m": com, "com_end_m": com.copy(), "time_alive_s": 0.0, "fell": False,
+            "stalled": False, "diverged": False, "alive": True,
+            "stall_anchor_m": com[:2].copy(), "stall_anchor_s": 0.0}
+
+
+def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjData,
+                          layout: Layout, sim: SimConfig) -> dict:
+    """The metrics after one control step (a new dict): the rules of `rollout.control_step`.
+
+    The stall clock restarts whenever the centre of mass has moved more than
+    `sim.stall_distance_m` from its anchor; a robot stalls when it has not for
+    `sim.stall_time_s`. Metrics count only while alive and not diverged; a fall wins over a
+    stall in the same step.
+    """
+    fell, diverged = native_health(model, data, layout, sim)
+    com = data.subtree_com[layout.root_body].copy()
+    time_s = float(data.time)
+    moved = np.linalg.norm(com[:2] - metrics["stall_anchor_m"]) > sim.stall_distance_m
+    anchor = com[:2].copy() if moved else metrics["stall_anchor_m"]
+    anchor_s = time_s if moved else metrics["stall_anchor_s"]
+    stalled = time_s - anchor_s >= sim.stall_time_s
+    alive = metrics["alive"]
+    count = alive and not diverged
+    return {
+        "com_start_m": metrics["com_start_m"],
+        "com_end_m": com if count else metrics["com_end_m"],
+        "time_alive_s": time_s if count else metrics["time_alive_s"],
+        "fell": metrics["fell"] or (count and fell),
+        "stalled": metrics["stalled"] or (count and not fell and stalled),
+        "diverged": metrics["diverged"] or (alive and diverged),
+        "alive": alive and not fell and not stalled and not diverged,
+        "stall_anchor_m": anchor, "stall_anchor_s": anchor_s,
+    }
+
+
+def native_summary(metrics: dict) -> dict:
+    """JSON-ready episode summary: distance_m (eq. 10), forward_m, time_alive_s, flags."""
+    start, end = np.asarray(metrics["com_start_m"]), np.asarray(metrics["com_end_m"])
+    return {"distance_m": float(np.linalg.norm(end[:2] - start[:2])),
+            "forward_m": float(end[0] - start[0]),
+            "time_alive_s": float(metrics["time_alive_s"]),
+            "fell": bool(metrics["fell"]), "stalled": bool(metrics["stalled"]),
+            "diverged": bool(metrics["diverged"]),
+            "com_start_m": start.tolist(), "com_end_m": end.tolist()}
+
+
+def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
+                   controller: Controller, params, joint_angles_rad, root_velocity_m_s, *,
+                   kp: float, kd: float, torque_limit: float, steps: int | None = None):
+    """`native_trajectory` plus the episode metrics: (record of (T, ...) arrays, metrics dict).
+
+    The record holds what `native_trajectory` records and, like `rollout.trajectory`, `alive`
+    (T,) and the root body's centre of mass `com_m` (T, 3). The robot is simulated for all
+    `steps` (default: the full episode) even after it stops; the metrics freeze when it stops.
+    """
+    model = with_options(mj_model, sim)
+    data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
+                                sim.initial_penetration_m)
+    weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
+    steps = sim.control_steps if steps is None else steps
+    state = controller.init(params)
+    metrics = native_metrics_start(data, layout)
+    keys = ("time_s", "qpos", "joint_angles_rad", "foot_force_per_weight", "alive", "com_m")
+    record = {k: [] for k in keys}
+    for _ in range(steps):
+        obs = Observation(
+            joint_angles_rad=jnp.asarray(data.qpos[layout.joint_qpos]),
+            joint_velocities_rad_s=jnp.asarray(data.qvel[layout.joint_dof]),
+            foot_force_per_weight=jnp.asarray(data.sensordata[layout.foot_sensor_adr] / weight),
+            time_s=jnp.asarray(data.time))
+        state, torque = _policy(controller, params, state, obs, sim.control_dt_s, kp, kd,
+                                torque_limit)
+        data.ctrl[:] = np.asarray(torque)
+        for _ in range(sim.control_every):
+            mujoco.mj_step(model, data)
+        metrics = native_metrics_update(metrics, model, data, layout, sim)
+        record["time_s"].append(data.time)
+        record["qpos"].append(data.qpos.copy())
+        record["joint_angles_rad"].append(data.qpos[layout.joint_qpos].copy())
+        record["foot_force_per_weight"].append(data.sensordata[layout.foot_sensor_adr] / weight)
+        record["alive"].append(metrics["alive"])
+        record["com_m"].append(data.subtree_com[layout.root_body].copy())
+    return {k: np.asarray(v) for k, v in record.items()}, metrics

@@ -235,10 +235,10 @@ def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Contr
 def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
                params, initial: InitialState, *, kp: float, kd: float, torque_limit: float,
                steps: int | None = None):
-    """The full episode of one genome recorded every control step, for plots and videos.
+    """The full episode of one genome recorded after every control step, for plots and videos.
 
-    Returns a dict of arrays with a leading (T,) axis: time_s, qpos, joint targets are not
-    stored; joint_angles_rad, foot_force_per_weight, alive, and the final EpisodeMetrics.
+    Returns (record, metrics): record is a dict of arrays with a leading (T,) axis (time_s,
+    qpos, joint_angles_rad, foot_force_per_weight, alive); metrics are those `simulate` returns.
     The robot keeps being simulated after it stops, so a video shows the fall.
     """
     steps = sim.control_steps if steps is None else steps

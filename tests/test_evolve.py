@@ -4,7 +4,6 @@ import csv
 import dataclasses
 import json
 
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest

@@ -145,7 +145,7 @@ def _link(name: str, length: float, radius: float, density: float, direction: in
     inertia = rod_inertia(mass, length, radius)
     centre = direction * length / 2
     if axis_rotation == "y":  # the pelvis lies along y: swap the roles of y and z
-        ipos, quat = (0, 0, 0), "0.7071067811865476 0.7071067811865476 0 0"
+        quat = "0.7071067811865476 0.7071067811865476 0 0"
         inertia = (inertia[0], inertia[2], inertia[1])
         return (f'<inertial pos="0 0 0" mass="{mass:.12g}" diaginertia="{_fmt(inertia)}"/>\n'
                 f'<geom name="{name}" type="capsule" size="{radius:.12g} {length / 2:.12g}" '
