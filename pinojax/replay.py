@@ -52,31 +52,12 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     """Step the C engine with the JAX controller; returns dict of (T, ...) NumPy arrays.
 
     Recorded after each control step, like `rollout.trajectory`: time_s, qpos,
-    joint_angles_rad, foot_force_per_weight.
+    joint_angles_rad, foot_force_per_weight, alive, com_m (see `native_episode`).
     """
-    model = with_options(mj_model, sim)
-    data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
-                                sim.initial_penetration_m)
-    weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
-    steps = sim.control_steps if steps is None else steps
-    state = controller.init(params)
-    record = {"time_s": [], "qpos": [], "joint_angles_rad": [], "foot_force_per_weight": []}
-    for _ in range(steps):
-        obs = Observation(
-            joint_angles_rad=jnp.asarray(data.qpos[layout.joint_qpos]),
-            joint_velocities_rad_s=jnp.asarray(data.qvel[layout.joint_dof]),
-            foot_force_per_weight=jnp.asarray(data.sensordata[layout.foot_sensor_adr] / weight),
-            time_s=jnp.asarray(data.time))
-        state, torque = _policy(controller, params, state, obs, sim.control_dt_s, kp, kd,
-                                torque_limit)
-        data.ctrl[:] = np.asarray(torque)
-        for _ in range(sim.control_every):
-            mujoco.mj_step(model, data)
-        record["time_s"].append(data.time)
-        record["qpos"].append(data.qpos.copy())
-        record["joint_angles_rad"].append(data.qpos[layout.joint_qpos].copy())
-        record["foot_force_per_weight"].append(data.sensordata[layout.foot_sensor_adr] / weight)
-    return {k: np.asarray(v) for k, v in record.items()}
+    record, _ = native_episode(mj_model, layout, sim, controller, params, joint_angles_rad,
+                               root_velocity_m_s, kp=kp, kd=kd, torque_limit=torque_limit,
+                               steps=steps)
+    return record
 
 
 # --------------------------------------------------------------------------------------------

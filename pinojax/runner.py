@@ -262,7 +262,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     results.write_results(out_dir, problem, state, history, config)
     if render:
         from pinojax import show
-        show.show(out_dir, log=log)
+        show.show(out_dir, log=log)  # skips the video (one logged line) where OpenGL is missing
     return out_dir
 
 

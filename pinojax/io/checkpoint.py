@@ -96,7 +96,7 @@ class Checkpointer:
     ):
         if max_to_keep is not None and max_to_keep < 1:
             raise ValueError(f"max_to_keep must be at least 1 or None, got {max_to_keep}")
-        self.run_dir = pathlib.Path(run_dir)
+        self.run_dir = pathlib.Path(run_dir).absolute()  # orbax needs absolute paths
         self.directory = self.run_dir / CHECKPOINTS_FOLDER
         self.metadata = _normalize_metadata(metadata)
         options = ocp.CheckpointManagerOptions(

@@ -191,7 +191,7 @@ def _leg(side: str, lengths, spec: Biped10Spec) -> str:
 <inertial pos="{centre_x:.12g} 0 {plate_z:.12g}" mass="{spec.foot_mass_kg:.12g}" diaginertia="{_fmt(foot_inertia)}"/>
 <geom name="{side}_foot_plate" type="box" size="{spec.foot_length_m / 2:.12g} {spec.foot_width_m / 2:.12g} {t / 2:.12g}" pos="{centre_x:.12g} 0 {plate_z:.12g}" rgba="{foot_rgba}"/>
 {corners}
-<site name="{side}_sole" type="box" size="{spec.foot_length_m / 2 + 0.01:.12g} {spec.foot_width_m / 2 + 0.01:.12g} 0.02" pos="{centre_x:.12g} 0 {-t:.12g}"/>
+<site name="{side}_sole" type="box" group="4" size="{spec.foot_length_m / 2 + 0.01:.12g} {spec.foot_width_m / 2 + 0.01:.12g} 0.02" pos="{centre_x:.12g} 0 {-t:.12g}"/>
 </body>"""
     return f"""
 <body name="{side}_hip" pos="0 {y:.12g} 0">

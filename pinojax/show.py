@@ -1,0 +1,326 @@
+"""See and check an evolved robot: its video, filmstrip and joint plot, and a native replay.
+
+`show(run_dir)` (also `python -m pinojax show runs/<name>`) reads a finished run folder and
+writes, beside what the run wrote:
+
+    videos/best.mp4        the best robot's recorded episode, cut 0.5 s after it stopped
+    videos/best.gif        the same at half size, for pages that cannot play mp4
+    figures/filmstrip.png  8 evenly spaced frames of the walked part, times underneath (fig. 8)
+    figures/joints.png     its 10 joint angles with the foot contact phases shaded (fig. 9)
+    best/replay.json       the native replay's report (`replay_report`)
+
+The native replay re-simulates the best genome in the C engine (`mujoco.mj_step` on the model
+compiled from best/robot.xml), with the same JAX controller and PD law
+(`pinojax.replay.native_episode`), for the whole episode, and scores it by the rollout's rules.
+It checks that a walker evolved in MJX also walks in plain MuJoCo. The replay is float64
+throughout (the C engine is float64; the controller runs under `jax.enable_x64`); an MJX run
+made in float32, as on a GPU, therefore drifts from it, and a chaotic gait can end differently.
+The report states both sides and their difference; it asserts nothing.
+
+Shapes: `T` recorded control steps, `nq` generalized positions, `N` video frames.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from pinojax import replay, runner
+from pinojax.coevolution import decode
+from pinojax.io import results
+from pinojax.io.checkpoint import CheckpointError
+
+__all__ = ["Run", "format_report", "load_run", "native_replay", "replay_genome", "replay_report",
+           "show", "stop_index", "video_end_index", "write_filmstrip", "write_joint_plot",
+           "write_videos"]
+
+VIDEO_FPS = 30.0
+AFTER_STOP_S = 0.5
+"""The video runs on this long after the robot stopped, so the fall is seen."""
+FILMSTRIP_FRAMES = 8
+CONTACT_FORCE_PER_WEIGHT = 0.05
+"""A foot whose normal force exceeds this fraction of the robot's weight touches the ground."""
+TRACK_BODY = "pelvis"
+COMPARED = ("distance_m", "time_alive_s", "fell", "stalled", "diverged")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Run:
+    """A finished run folder, loaded: what `show` and `replay_report` read."""
+
+    folder: Path
+    config: runner.RunConfig
+    best: dict
+    """best/genome.json: genes, decoded values, lengths_m, the MJX episode metrics."""
+    trajectory: dict
+    """best/trajectory.npz: time_s (T,), qpos (T, nq), joint_angles_rad (T, J),
+    foot_force_per_weight (T, 2), alive (T,), recorded every control step."""
+    mj_model: mujoco.MjModel
+    """Compiled from best/robot.xml."""
+
+
+def load_run(run_dir) -> Run:
+    """Load a run folder; a one-line `CheckpointError` (a ValueError) if it is not a finished run."""
+    folder = Path(run_dir)
+    if not folder.is_dir():
+        raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
+    config = runner.load_config(folder)
+    best = results.load_best(folder)
+    path = folder / "best" / "trajectory.npz"
+    if not path.is_file():
+        raise CheckpointError(f"{folder} has no best/trajectory.npz; has the run finished?")
+    try:
+        with np.load(path) as npz:
+            trajectory = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError) as error:
+        raise CheckpointError(f"{path} is not a readable trajectory ({error})") from None
+    missing = {"time_s", "qpos", "joint_angles_rad", "foot_force_per_weight",
+               "alive"} - set(trajectory)
+    if missing:
+        raise CheckpointError(f"{path} lacks {', '.join(sorted(missing))}")
+    xml = folder / "best" / "robot.xml"
+    if not xml.is_file():
+        raise CheckpointError(f"{folder} has no best/robot.xml")
+    try:
+        mj_model = mujoco.MjModel.from_xml_path(str(xml))
+    except ValueError as error:
+        raise CheckpointError(f"{xml} does not compile ({str(error).splitlines()[0]})") from None
+    if trajectory["qpos"].ndim != 2 or trajectory["qpos"].shape[1] != mj_model.nq:
+        raise CheckpointError(f"{path} holds qpos of shape {trajectory['qpos'].shape}, "
+                              f"not (T, {mj_model.nq}) for {xml.name}")
+    return Run(folder=folder, config=config, best=best, trajectory=trajectory,
+               mj_model=mj_model)
+
+
+# --------------------------------------------------------------------------------------------
+# Where the walk ends
+# --------------------------------------------------------------------------------------------
+
+
+def stop_index(alive: np.ndarray) -> int:
+    """Index of the last walked sample: the step at which the robot stopped (fell, stalled or
+    diverged), or the last sample if it never did. `alive` (T,) is False from that step on."""
+    alive = np.asarray(alive, dtype=bool)
+    stopped = np.flatnonzero(~alive)
+    return int(stopped[0]) if len(stopped) else len(alive) - 1
+
+
+def video_end_index(alive: np.ndarray, control_dt_s: float,
+                    after_stop_s: float = AFTER_STOP_S) -> int:
+    """Exclusive end index of the video: `after_stop_s` past the stop, at most the whole record."""
+    return min(len(alive), stop_index(alive) + 1 + round(after_stop_s / control_dt_s))
+
+
+# --------------------------------------------------------------------------------------------
+# Video, filmstrip, joint plot
+# --------------------------------------------------------------------------------------------
+
+
+def write_videos(run: Run, gif: bool = True) -> dict:
+    """videos/best.mp4 (640 x 480, 30 fps, following the pelvis) and, with `gif`, videos/best.gif
+    at half size, of the recorded episode until `AFTER_STOP_S` after the stop.
+
+    Returns {"video": path, "gif": path, "video_frames": N}.
+    """
+    from pinojax.viz import render
+
+    dt = run.config.sim.control_dt_s
+    end = video_end_index(run.trajectory["alive"], dt)
+    frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][:end], timestep_s=dt,
+                                      fps=VIDEO_FPS, track_body=TRACK_BODY)
+    videos = run.folder / "videos"
+    with warnings.catch_warnings():
+        # imageio runs ffmpeg by fork + exec, with no Python in the child: JAX's warning about
+        # forking a multithreaded process does not apply
+        warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
+        mp4 = render.write_video(frames, videos / "best.mp4", fps=VIDEO_FPS)
+    out = {"video": str(mp4), "video_frames": len(frames)}
+    if gif:  # half size: a few seconds and a few MB even for a 5 s episode
+        out["gif"] = str(render.write_video(frames[:, ::2, ::2], videos / "best.gif",
+                                            fps=VIDEO_FPS))
+    return out
+
+
+def write_filmstrip(run: Run, path=None) -> str:
+    """8 evenly spaced frames of the walked part (first and stop sample included), each labelled
+    with its time, side by side in one PNG (fig. 8); default path figures/filmstrip.png."""
+    from pinojax.viz import render
+
+    stop = stop_index(run.trajectory["alive"])
+    shown = np.unique(np.rint(np.linspace(0, stop, FILMSTRIP_FRAMES)).astype(int))
+    # One row of qpos per frame: timestep 1 s at 1 fps renders every row given
+    frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][shown], timestep_s=1.0,
+                                      fps=1.0, width=240, height=320, distance_m=2.0,
+                                      track_body=TRACK_BODY)
+    path = run.folder / "figures" / "filmstrip.png" if path is None else path
+    return str(render.filmstrip(frames, path,
+                                num_frames=len(shown),
+                                times_s=run.trajectory["time_s"][shown]))
+
+
+def write_joint_plot(run: Run, path=None) -> str:
+    """The 10 joint angles over the walked part, foot contact (normal force above
+    `CONTACT_FORCE_PER_WEIGHT` of the weight) shaded (fig. 9); default figures/joints.png."""
+    from pinojax.robots import get
+    from pinojax.viz import plots
+
+    t = run.trajectory
+    walked = slice(0, stop_index(t["alive"]) + 1)
+    return str(plots.plot_joint_angles(
+        t["time_s"][walked], t["joint_angles_rad"][walked], get(run.config.robot).joint_names,
+        t["foot_force_per_weight"][walked] > CONTACT_FORCE_PER_WEIGHT,
+        run.folder / "figures" / "joints.png" if path is None else path))
+
+
+# --------------------------------------------------------------------------------------------
+# Native replay
+# --------------------------------------------------------------------------------------------
+
+
+def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjModel | None = None,
+                  steps: int | None = None):
+    """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
+
+    The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
+    the genome's lengths. The controller and PD gains are the co-evolution problem's, so this
+    is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
+    See `pinojax.replay.native_episode` for the record and the metrics.
+    """
+    from pinojax.robots import Layout
+
+    problem = runner.problem_for(sim, robot)  # built outside the x64 context: shared, cached
+    with jax.enable_x64(True):
+        phenotype = decode(jnp.asarray(genes, dtype=jnp.float64))
+        if mj_model is None:
+            mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
+        layout = Layout.from_model(problem.robot, mj_model)
+        return replay.native_episode(
+            mj_model, layout, sim, problem.controller, phenotype.controller,
+            np.asarray(phenotype.initial.joint_angles_rad),
+            np.asarray(phenotype.initial.root_velocity_m_s), steps=steps, **problem.pd_gains)
+
+
+def native_replay(run: Run):
+    """The best genome's full episode in the C engine on best/robot.xml: (record, metrics)."""
+    return replay_genome(run.best["genes"], run.config.sim, robot=run.config.robot,
+                         mj_model=run.mj_model)
+
+
+def _report(run: Run) -> dict:
+    record, metrics = native_replay(run)
+    native = replay.native_summary(metrics)
+    mjx = {k: run.best["episode"][k] for k in COMPARED}
+    # Where both engines recorded the same steps: how far apart the pelvis got
+    recorded = run.trajectory
+    walked = stop_index(recorded["alive"]) + 1
+    gap = np.linalg.norm(record["qpos"][:, :3] - recorded["qpos"][:, :3], axis=-1)
+    sim = run.config.sim
+    return {
+        "mjx": mjx,
+        "native": {k: native[k] for k in COMPARED},
+        "difference": {
+            "distance_m": native["distance_m"] - mjx["distance_m"],
+            "time_alive_s": native["time_alive_s"] - mjx["time_alive_s"],
+            "same_ending": all(native[k] == mjx[k] for k in ("fell", "stalled", "diverged")),
+            "max_pelvis_gap_walked_m": float(np.max(gap[:walked])),
+            "max_pelvis_gap_episode_m": float(np.max(gap)),
+        },
+        "settings": {
+            "timestep_s": sim.timestep_s, "integrator": sim.integrator,
+            "control_every": sim.control_every, "episode_s": sim.episode_s,
+            "mjx_dtype": str(recorded["qpos"].dtype), "native_dtype": "float64",
+            "steps": len(record["time_s"]),
+        },
+    }
+
+
+def replay_report(run_dir, *, write: bool = True) -> dict:
+    """Replay a run's best genome natively and compare its episode with the MJX one.
+
+    Returns a dict: `mjx` and `native` each with distance_m (eq. 10), time_alive_s, fell,
+    stalled, diverged; `difference` (native - MJX, whether both ended the same way, and the
+    largest distance between the two pelvis positions over the walked part and the whole
+    episode [m]); `settings` (timestep, integrator, the MJX run's dtype). With `write`, also
+    saved as best/replay.json. `format_report` prints it as a table.
+    """
+    run = load_run(run_dir)
+    report = _report(run)
+    if write:
+        _write_report(run, report)
+    return report
+
+
+def _write_report(run: Run, report: dict) -> Path:
+    path = run.folder / "best" / "replay.json"
+    path.write_text(json.dumps(report, indent=2))
+    return path
+
+
+def format_report(report: dict) -> str:
+    """The MJX-vs-native comparison as a small text table."""
+    def cell(value):
+        return f"{value:.4f}" if isinstance(value, float) else str(value)
+
+    s = report["settings"]
+    lines = [(f"native replay (C engine, float64) vs MJX ({s['mjx_dtype']}), "
+              f"{s['integrator']} at {s['timestep_s'] * 1e3:g} ms:"),
+             f"  {'':14}{'MJX':>10}{'native':>10}{'native-MJX':>12}"]
+    for key in COMPARED:
+        mjx, native = report["mjx"][key], report["native"][key]
+        difference = f"{native - mjx:.1e}" if isinstance(mjx, float) else ""
+        lines.append(f"  {key:14}{cell(mjx):>10}{cell(native):>10}{difference:>12}")
+    d = report["difference"]
+    lines.append(f"  pelvis gap: {d['max_pelvis_gap_walked_m']:.2e} m at most while walking, "
+                 f"{d['max_pelvis_gap_episode_m']:.2e} m over the episode; "
+                 f"{'same ending' if d['same_ending'] else 'DIFFERENT ending'}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------
+# Everything
+# --------------------------------------------------------------------------------------------
+
+
+def show(run_dir, *, video: bool = True, log=print) -> dict:
+    """Write the video, filmstrip and joint plot of a run's best robot and replay it natively.
+
+    Args:
+      run_dir: a run folder written by `pinojax.runner.run`.
+      video: write videos/best.mp4 and videos/best.gif (the filmstrip is always drawn).
+      log: where progress lines and the replay table go (`print` by default).
+
+    Returns:
+      A dict of the paths written (video, gif, filmstrip, joints, replay), video_frames, and
+      the replay report under `replay`. If no OpenGL backend works, the video and filmstrip are
+      skipped with a logged one-line reason (`render_error`) and the rest is still done.
+
+    Raises:
+      CheckpointError (a ValueError): `run_dir` is not a finished run folder.
+    """
+    from pinojax.viz.render import RenderError
+
+    run = load_run(run_dir)
+    out = {}
+    try:
+        if video:
+            out.update(write_videos(run))
+            log(f"wrote {out['video']} ({out['video_frames']} frames at {VIDEO_FPS:g} fps)")
+        out["filmstrip"] = write_filmstrip(run)
+        log(f"wrote {out['filmstrip']}")
+    except RenderError as error:
+        out["render_error"] = str(error)
+        log(f"skipped the video and filmstrip: {error}")
+    out["joints"] = write_joint_plot(run)
+    log(f"wrote {out['joints']}")
+    report = _report(run)
+    out["replay_path"] = str(_write_report(run, report))
+    out["replay"] = report
+    log(format_report(report))
+    return out
