@@ -43,7 +43,7 @@ def make_state(generation: int) -> FakeState:
     key_population, key_run = jax.random.split(jax.random.key(generation))
     fitness = jnp.linspace(-1.0, 1.0, POPULATION_SIZE).at[1].set(jnp.nan).at[2].set(-jnp.inf)
     return FakeState(
-        population=jax.random.uniform(key_population, (POPULATION_SIZE, GENES)),
+        population=jax.random.uniform(key_population, (POPULATION_SIZE, GENES), jnp.float32),
         fitness=fitness,
         generation=jnp.int32(generation),
         key=key_run,
@@ -145,7 +145,7 @@ def test_template_of_other_shapes_or_dtypes_is_refused(tmp_path):
     save_checkpoint(tmp_path, 0, make_state(0), METADATA)
     template = dataclasses.replace(
         make_state(0),
-        population=jnp.zeros((POPULATION_SIZE + 1, GENES)),
+        population=jnp.zeros((POPULATION_SIZE + 1, GENES), jnp.float32),
         generation=jnp.float32(0),
         key=jax.random.key(0, impl="rbg"),
     )
