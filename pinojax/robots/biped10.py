@@ -245,6 +245,7 @@ def mjcf(lengths=None, spec: Biped10Spec = DEFAULT_SPEC, *, timestep_s: float = 
 </default>
 <visual><global offwidth="1280" offheight="720"/></visual>
 <asset>
+<texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.85 0.95" rgb2="0.35 0.45 0.6" width="256" height="256"/>
 <texture name="grid" type="2d" builtin="checker" rgb1="0.9 0.9 0.9" rgb2="0.75 0.75 0.75" width="300" height="300"/>
 <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
 </asset>
