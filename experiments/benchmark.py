@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import gc
-import importlib.metadata
 import json
 import math
 import os
@@ -47,6 +46,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from mujoco import mjx
 
 from pinojax import morphology, rollout
+from pinojax.io.results import versions
 from pinojax.config import INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.replay import initial_state_native
@@ -432,17 +432,6 @@ def describe_device() -> dict:
         "platform": platform.platform(), "python": sys.version.split()[0],
         "jax_float": str(jnp.zeros(()).dtype),  # float32 unless x64 was switched on
     }
-
-
-def versions() -> dict:
-    names = ("jax", "jaxlib", "mujoco", "mujoco-mjx", "numpy")
-    out = {}
-    for name in names:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
 
 
 _COLUMNS = ("robots", "MJX compile s", "MJX gen s", "MJX steps/s", "native gen s",

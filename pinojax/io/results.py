@@ -29,8 +29,10 @@ HISTORY = "history.csv"
 
 
 def versions() -> dict:
+    """Versions of the packages that decide a run's numbers (None where not installed)."""
     out = {}
-    for package in ("pinojax", "jax", "jaxlib", "mujoco", "mujoco-mjx", "orbax-checkpoint"):
+    for package in ("pinojax", "jax", "jaxlib", "mujoco", "mujoco-mjx", "numpy",
+                    "orbax-checkpoint"):
         try:
             out[package] = importlib_metadata.version(package)
         except importlib_metadata.PackageNotFoundError:
