@@ -63,9 +63,8 @@ class SimConfig:
     @property
     def num_chunks(self) -> int:
         """Chunks per episode (the episode is rounded up to whole chunks)."""
-        per_chunk = self.control_steps_per_chunk * self.control_dt_s
-        return max(1, -(-round(self.episode_s / self.control_dt_s) // self.control_steps_per_chunk)) \
-            if per_chunk > 0 else 1
+        steps = max(1, round(self.episode_s / self.control_dt_s))
+        return -(-steps // self.control_steps_per_chunk)
 
     @property
     def control_steps(self) -> int:
