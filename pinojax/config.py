@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import dataclasses
 
-INTEGRATORS = ("euler", "rk4", "implicitfast")
+#: Integrator names here -> their spelling in MJCF (`<option integrator=...>`).
+MJCF_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}
+INTEGRATORS = tuple(MJCF_INTEGRATORS)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -77,8 +77,9 @@ def generation_step(state: EvolutionState, ga_params: GAParams, *, problem,
         fitness = objectives.evaluate(objective, metrics)[:, 0]
     log = generation_metrics(fitness, metrics, state.population, problem)
 
-    best = jnp.argmax(sanitize_fitness(fitness))
-    improved = sanitize_fitness(fitness)[best] > state.best_fitness
+    ranked = sanitize_fitness(fitness)
+    best = jnp.argmax(ranked)
+    improved = ranked[best] > state.best_fitness
     best_genome = jnp.where(improved, state.population[best], state.best_genome)
     best_fitness = jnp.where(improved, fitness[best], state.best_fitness)
 

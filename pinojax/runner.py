@@ -124,14 +124,16 @@ PRESETS = {
 }
 
 
-def _seed_keys(config: RunConfig):
-    return jax.vmap(jax.random.key)(jnp.arange(config.seed, config.seed + config.seeds))
+def _initial_states(seed: int, seeds: int, population_size: int,
+                    genome_size: int) -> evolve.EvolutionState:
+    keys = jax.vmap(jax.random.key)(jnp.arange(seed, seed + seeds))
+    return jax.vmap(lambda k: evolve.init_state(k, population_size, genome_size))(keys)
 
 
 def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
     """The (seeds,)-batched state of a new run."""
-    return jax.vmap(lambda k: evolve.init_state(k, config.ga.population_size,
-                                                problem.genome.size))(_seed_keys(config))
+    return _initial_states(config.seed, config.seeds, config.ga.population_size,
+                           problem.genome.size)
 
 
 class _StopRequest:
@@ -196,9 +198,7 @@ def compiled_step(sim: SimConfig, robot: str, objective: str, population_size: i
         lambda s, p: evolve.generation_step(s, p, problem=problem, objective=objective,
                                             num_elites=num_elites),
         in_axes=(0, None)), out_shardings=None if sharding is None else (sharding, None))
-    state = jax.eval_shape(lambda: jax.vmap(
-        lambda k: evolve.init_state(k, population_size, genome_size))(
-            jax.vmap(jax.random.key)(jnp.arange(seeds))))
+    state = jax.eval_shape(lambda: _initial_states(0, seeds, population_size, genome_size))
     if sharding is not None:
         state = jax.tree_util.tree_map(
             lambda x, s: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=s), state, sharding)
@@ -251,7 +251,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
             generation += 1
             if generation % config.checkpoint_every == 0 or generation == config.ga.generations:
                 checkpointer.save(generation, state)
-            _update_bar(bar, rows, generation, config, wall)
+            _update_bar(bar, rows, wall)
         if stop.requested and generation < config.ga.generations:
             checkpointer.save(generation, state)
             log(f"\nstopped at generation {generation}; continue with --resume {out_dir}")
@@ -273,11 +273,11 @@ def _progress_bar(enabled, start, total):
     return tqdm(total=total, initial=start, unit="gen", dynamic_ncols=True)
 
 
-def _update_bar(bar, rows, generation, config, wall):
-    best = max(r["fitness/best"] for r in rows)
-    mean = np.mean([r["fitness/mean"] for r in rows])
+def _update_bar(bar, rows, wall):
     if bar is None:
         return
+    best = max(r["fitness/best"] for r in rows)
+    mean = np.mean([r["fitness/mean"] for r in rows])
     bar.set_postfix_str(f"best {best:.3f} mean {mean:.3f} ({wall:.1f} s/gen)")
     bar.update(1)
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from pinojax.config import MJCF_INTEGRATORS
 from pinojax.io.checkpoint import CheckpointError
 
 HISTORY = "history.csv"
@@ -136,8 +137,7 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
     (best_dir / "genome.json").write_text(json.dumps(best, indent=2))
     (best_dir / "robot.xml").write_text(problem.robot.mjcf(
         tuple(lengths), problem.robot.spec, timestep_s=config.sim.timestep_s,
-        integrator={"euler": "Euler", "rk4": "RK4",
-                    "implicitfast": "implicitfast"}[config.sim.integrator],
+        integrator=MJCF_INTEGRATORS[config.sim.integrator],
         name=f"{problem.robot.name}_evolved"))
     np.savez_compressed(best_dir / "trajectory.npz", **record)
     write_figures(out_dir, history, problem.robot.length_names)
