@@ -27,9 +27,11 @@ class SimConfig:
     """Physics steps per controller update (1: control at the physics rate)."""
     chunk_s: float = 0.05
     """Simulated time between checks whether every robot of the batch has stopped [s]."""
-    solver_iterations: int = 4
-    """Constraint-solver (Newton) iterations per step."""
-    line_search_iterations: int = 8
+    solver_iterations: int = 1
+    """Constraint-solver (Newton) iterations per step. One is the measured choice: evolved
+    robots walk as far (within 5%, median) as in a converged reference, at a third of the cost
+    of four (experiments/PERF.md)."""
+    line_search_iterations: int = 4
     """Line-search iterations per solver iteration."""
     stall_time_s: float = 0.5
     """A robot whose centre of mass stays within `stall_distance_m` this long has stalled."""

@@ -135,12 +135,15 @@ def native_summary(metrics: dict) -> dict:
 
 def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
                    controller: Controller, params, joint_angles_rad, root_velocity_m_s, *,
-                   kp: float, kd: float, torque_limit: float, steps: int | None = None):
+                   kp: float, kd: float, torque_limit: float, steps: int | None = None,
+                   until_stopped: bool = False):
     """`native_trajectory` plus the episode metrics: (record of (T, ...) arrays, metrics dict).
 
     The record holds what `native_trajectory` records and, like `rollout.trajectory`, `alive`
     (T,) and the root body's centre of mass `com_m` (T, 3). The robot is simulated for all
-    `steps` (default: the full episode) even after it stops; the metrics freeze when it stops.
+    `steps` (default: the full episode) even after it stops, as a video wants; the metrics
+    freeze when it stops. With `until_stopped` the episode ends when the robot stops, as
+    `rollout.simulate` does (the metrics are the same, the record shorter).
     """
     model = with_options(mj_model, sim)
     data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
@@ -169,4 +172,6 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
         record["foot_force_per_weight"].append(data.sensordata[layout.foot_sensor_adr] / weight)
         record["alive"].append(metrics["alive"])
         record["com_m"].append(data.subtree_com[layout.root_body].copy())
+        if until_stopped and not metrics["alive"]:
+            break
     return {k: np.asarray(v) for k, v in record.items()}, metrics

@@ -185,7 +185,7 @@ def write_joint_plot(run: Run, path=None) -> str:
 
 
 def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjModel | None = None,
-                  steps: int | None = None):
+                  steps: int | None = None, until_stopped: bool = False):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
 
     The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
@@ -204,7 +204,8 @@ def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjMode
         return replay.native_episode(
             mj_model, layout, sim, problem.controller, phenotype.controller,
             np.asarray(phenotype.initial.joint_angles_rad),
-            np.asarray(phenotype.initial.root_velocity_m_s), steps=steps, **problem.pd_gains)
+            np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
+            until_stopped=until_stopped, **problem.pd_gains)
 
 
 def native_replay(run: Run):

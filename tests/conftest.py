@@ -42,8 +42,12 @@ def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1):
         roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0))
 
 
-#: 1 ms Euler; stalls never end an episode, so standing robots run to the end.
-PHYSICS_SIM = SimConfig(episode_s=1.0, stall_time_s=1e3)
+#: 1 ms Euler; stalls never end an episode, so standing robots run to the end. The solver runs
+#: 4 Newton iterations (8 line search), where MJX's and the C engine's solvers both converge for
+#: this robot: at the default single iteration their unconverged steps differ (1.1e-2 in qpos
+#: after 0.5 s of falling), which says nothing about the model edits these tests check.
+PHYSICS_SIM = SimConfig(episode_s=1.0, stall_time_s=1e3, solver_iterations=4,
+                        line_search_iterations=8)
 
 
 @pytest.fixture(scope="session")

@@ -12,9 +12,12 @@ from pinojax import cli, runner
 from pinojax.config import SimConfig
 from pinojax.io.checkpoint import Checkpointer
 
+# Four solver iterations: MJX and the C engine then converge to the same step, so the native
+# replay tests (test_show) can ask for agreement to rounding.
 TINY = runner.RunConfig(
     ga=runner.GAConfig(population_size=8, generations=4),
-    sim=SimConfig(timestep_s=0.002, episode_s=0.3),
+    sim=SimConfig(timestep_s=0.002, episode_s=0.3, solver_iterations=4,
+                  line_search_iterations=8),
     checkpoint_every=1, preset="quick")
 
 FITNESS_COLUMNS = ("fitness/best", "fitness/mean", "fitness/std", "episode/distance_best_m")
@@ -155,3 +158,41 @@ def read_history_two(tmp_path):
     one = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
     runner.run(one, tmp_path / "one", progress=False, log=lambda *_: None)
     return read_history(tmp_path / "one")
+
+
+def _experiment(name):
+    """An experiments/ script imported as a module."""
+    import importlib.util
+    import pathlib
+    import sys
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"experiments_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up here
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, capsys):
+    fidelity = _experiment("fidelity")
+    sim = TINY.sim
+    own = f"euler:{sim.timestep_s}:{sim.solver_iterations}:{sim.line_search_iterations}"
+    path = tmp_path / "fidelity.json"
+    report = fidelity.main([str(full_run), "--top", "3", "--candidates", own,
+                            "--json", str(path)])
+    assert json.loads(path.read_text())["top"] == 3
+    (row,) = report["candidates"]
+    # The run's own setting picks the top 3, so it sees them farthest first.
+    assert row["distance_m"] == sorted(row["distance_m"], reverse=True)
+    reference = np.array(report["reference"]["distance_m"])
+    assert reference.shape == (3,) and np.all(reference >= 0)
+    errors = np.abs(np.array(row["distance_m"]) - reference) / np.maximum(reference, 1e-3)
+    np.testing.assert_allclose(row["per_robot"], errors, rtol=1e-9)
+    assert row["median"] == pytest.approx(np.median(errors))
+    assert "median" in capsys.readouterr().out
+
+    with pytest.raises(SystemExit) as exit_info:
+        fidelity.main([str(full_run), "--candidates", "euler:0.001:1"])
+    assert exit_info.value.code == 2
+    assert "integrator:timestep_s" in capsys.readouterr().err

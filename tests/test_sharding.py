@@ -12,7 +12,9 @@ SCRIPT = textwrap.dedent("""
 
     assert len(jax.devices()) == 4, jax.devices()
     config = runner.RunConfig(ga=runner.GAConfig(population_size=8, generations=3),
-                              sim=SimConfig(timestep_s=0.002, episode_s=0.3), seeds=2)
+                              sim=SimConfig(timestep_s=0.002, episode_s=0.3,
+                                            solver_iterations=4, line_search_iterations=8),
+                              seeds=2)
     problem = runner.problem_for(config.sim)
     results = {}
     for devices in (1, 4):

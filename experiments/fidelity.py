@@ -1,0 +1,204 @@
+"""Fidelity of fast simulation settings: distances of evolved robots against a converged reference.
+
+A fast setting (fewer solver iterations, a longer timestep) is only worth its speed if the
+robots it evolves walk as far in a converged simulation. This script takes a run folder, the
+population of its latest checkpoint (the evolved children, elites included), and keeps the
+`--top` robots that walk farthest under the run's own setting. It then simulates those robots
+
+- in MJX (float32, as runs use it) under every candidate setting of `--candidates`, and
+- in native MuJoCo (float64) under the reference: the paper's RK4 at 0.2 ms with the
+  controller at 1 ms, and a converged solver (`--ref-iterations` Newton iterations,
+  `--ref-ls-iterations` line-search iterations, tolerance `--ref-tolerance`),
+
+and reports, per candidate, the relative error of the distance walked (eq. 10) against the
+reference, robot by robot: the median, the 90th percentile, the largest, the error of the
+robot that walks farthest under the candidate, and the share of robots within 5%.
+
+    python experiments/fidelity.py runs/paper --top 32 \
+        --candidates euler:0.001:4:8,euler:0.002:1:4 --json fidelity.json
+
+A candidate is `integrator:timestep_s:solver_iterations:line_search_iterations`; the rest of
+the simulation setting (episode length, fall and stall rules) is the run's own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pinojax import replay, runner, show
+from pinojax.coevolution import decode
+from pinojax.config import INTEGRATORS, SimConfig
+from pinojax.io.checkpoint import Checkpointer, CheckpointError
+
+TOLERANCE = 0.05  # relative distance error a fast setting may make
+DEFAULT_CANDIDATES = "euler:0.001:4:8,euler:0.002:4:8,euler:0.002:2:4,euler:0.002:1:4"
+
+
+def parse_candidate(text: str, base: SimConfig) -> SimConfig:
+    """`integrator:timestep_s:iterations:ls_iterations` on top of `base`; ValueError if bad."""
+    parts = text.split(":")
+    if len(parts) != 4:
+        raise ValueError(f"candidate {text!r} is not integrator:timestep_s:iterations:"
+                         f"ls_iterations")
+    integrator, timestep, iterations, ls = parts
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"candidate {text!r}: unknown integrator {integrator!r}; choose one "
+                         f"of {', '.join(INTEGRATORS)}")
+    try:
+        return dataclasses.replace(base, integrator=integrator, timestep_s=float(timestep),
+                                   control_every=1, solver_iterations=int(iterations),
+                                   line_search_iterations=int(ls))
+    except ValueError as error:
+        raise ValueError(f"candidate {text!r}: {error}") from None
+
+
+def label(sim: SimConfig) -> str:
+    return (f"{sim.integrator} {sim.timestep_s * 1e3:g} ms, {sim.solver_iterations}/"
+            f"{sim.line_search_iterations} it")
+
+
+def latest_population(run_dir: Path, config: runner.RunConfig) -> np.ndarray:
+    """Genes (P, G) of the first seed's population in the run's latest good checkpoint."""
+    problem = runner.problem_for(config.sim, config.robot)
+    metadata = config.fingerprint(problem.genome.fingerprint())
+    template = runner.initial_state(config, problem)
+    with Checkpointer(run_dir, metadata) as checkpointer:
+        generation, state = checkpointer.restore(template)
+    return generation, np.asarray(state.population[0])
+
+
+@functools.lru_cache(maxsize=None)
+def _evaluate(sim: SimConfig, robot: str):
+    return jax.jit(runner.problem_for(sim, robot).evaluate)
+
+
+def mjx_distances(genes: np.ndarray, sim: SimConfig, robot: str) -> dict:
+    """Distance, time alive and fall flag of each genome in MJX under `sim` (float32)."""
+    t0 = time.perf_counter()
+    metrics = jax.device_get(_evaluate(sim, robot)(jnp.asarray(genes, jnp.float32)))
+    return {"distance_m": np.asarray(metrics.distance_m, np.float64),
+            "time_alive_s": np.asarray(metrics.time_alive_s, np.float64),
+            "fell": np.asarray(metrics.fell), "diverged": np.asarray(metrics.diverged),
+            "wall_s": time.perf_counter() - t0}
+
+
+def native_distances(genes: np.ndarray, sim: SimConfig, robot: str, tolerance: float) -> dict:
+    """The same numbers from the C engine (float64) under `sim`, solver tolerance `tolerance`."""
+    out = {"distance_m": [], "time_alive_s": [], "fell": [], "diverged": []}
+    problem = runner.problem_for(sim, robot)
+    t0 = time.perf_counter()
+    for g in genes:
+        with jax.enable_x64(True):
+            lengths = np.asarray(decode(jnp.asarray(g, jnp.float64)).lengths_m)
+        mj_model = problem.robot.compile(tuple(float(x) for x in lengths))
+        mj_model.opt.tolerance = tolerance
+        _, metrics = show.replay_genome(g, sim, robot=robot, mj_model=mj_model,
+                                        until_stopped=True)
+        summary = replay.native_summary(metrics)
+        for key in out:
+            out[key].append(summary[key])
+    return {**{k: np.asarray(v) for k, v in out.items()}, "wall_s": time.perf_counter() - t0}
+
+
+def compare(candidate: dict, reference: dict) -> dict:
+    """Relative distance errors of a candidate against the reference, robot by robot."""
+    ref = reference["distance_m"]
+    error = np.abs(candidate["distance_m"] - ref) / np.maximum(ref, 1e-3)
+    best = int(np.argmax(candidate["distance_m"]))
+    return {"median": float(np.median(error)), "p90": float(np.percentile(error, 90)),
+            "max": float(error.max()), "best_robot": float(error[best]),
+            "best_robot_distance_m": float(candidate["distance_m"][best]),
+            "best_robot_reference_m": float(ref[best]),
+            "within": float(np.mean(error <= TOLERANCE)),
+            "same_ending": float(np.mean(candidate["fell"] == reference["fell"])),
+            "per_robot": error.tolist()}
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(prog="fidelity.py", description=__doc__.split("\n")[0])
+    parser.add_argument("run", help="a run folder with checkpoints")
+    parser.add_argument("--top", type=int, default=32,
+                        help="robots compared: those that walk farthest under the run's setting")
+    parser.add_argument("--candidates", default=DEFAULT_CANDIDATES,
+                        help="comma-separated integrator:timestep_s:iterations:ls_iterations "
+                             f"(default {DEFAULT_CANDIDATES})")
+    parser.add_argument("--episode-s", type=float, default=None,
+                        help="episode length [s] (default: the run's)")
+    parser.add_argument("--ref-iterations", type=int, default=100)
+    parser.add_argument("--ref-ls-iterations", type=int, default=50)
+    parser.add_argument("--ref-tolerance", type=float, default=1e-10)
+    parser.add_argument("--json", default=None, metavar="PATH")
+    args = parser.parse_args(argv)
+
+    run_dir = Path(args.run)
+    try:
+        config = runner.load_config(run_dir)
+        base = config.sim if args.episode_s is None else dataclasses.replace(
+            config.sim, episode_s=args.episode_s)
+        candidates = [parse_candidate(c, base) for c in args.candidates.split(",") if c]
+        generation, population = latest_population(run_dir, config)
+    except (CheckpointError, ValueError) as error:
+        parser.exit(2, f"fidelity.py: error: {error}\n")
+    if args.top < 1:
+        parser.error(f"--top must be at least 1, got {args.top}")
+
+    own = mjx_distances(population, base, config.robot)
+    order = np.argsort(-own["distance_m"])[:args.top]
+    genes = population[order]
+    reference_sim = dataclasses.replace(
+        base, integrator="rk4", timestep_s=0.0002, control_every=5,
+        solver_iterations=args.ref_iterations, line_search_iterations=args.ref_ls_iterations)
+    print(f"{run_dir}: generation {generation}, top {len(genes)} of {len(population)} robots "
+          f"by distance under {label(base)} (best {own['distance_m'][order[0]]:.3f} m)")
+    reference = native_distances(genes, reference_sim, config.robot, args.ref_tolerance)
+    print(f"reference: native rk4 0.2 ms, control 1 ms, {args.ref_iterations}/"
+          f"{args.ref_ls_iterations} it, tolerance {args.ref_tolerance:g}, float64 "
+          f"({reference['wall_s']:.0f} s); distances {np.min(reference['distance_m']):.3f}.."
+          f"{np.max(reference['distance_m']):.3f} m")
+    # Is the reference converged? The same at half its timestep (control still at 1 ms).
+    finer_sim = dataclasses.replace(reference_sim, timestep_s=reference_sim.timestep_s / 2,
+                                    control_every=2 * reference_sim.control_every)
+    finer = native_distances(genes, finer_sim, config.robot, args.ref_tolerance)
+    self_check = compare(finer, reference)
+    print(f"reference at 0.1 ms against 0.2 ms: median {self_check['median']:.2%}, max "
+          f"{self_check['max']:.2%}")
+
+    header = (f"{'candidate (MJX float32)':28s} {'median':>7s} {'p90':>7s} {'max':>7s} "
+              f"{'best robot':>18s} {'within 5%':>9s} {'same end':>8s}")
+    print(header)
+    rows = []
+    for sim in candidates:
+        result = mjx_distances(genes, sim, config.robot)
+        stats = compare(result, reference)
+        rows.append({"sim": dataclasses.asdict(sim), "label": label(sim), **stats,
+                     "distance_m": result["distance_m"].tolist()})
+        best = (f"{stats['best_robot']:6.1%} ({stats['best_robot_distance_m']:.2f}/"
+                f"{stats['best_robot_reference_m']:.2f})")
+        print(f"{label(sim):28s} {stats['median']:7.1%} {stats['p90']:7.1%} "
+              f"{stats['max']:7.1%} {best:>18s} {stats['within']:9.0%} "
+              f"{stats['same_ending']:8.0%}", flush=True)
+    report = {"run": str(run_dir), "generation": generation, "top": len(genes),
+              "reference": {"sim": dataclasses.asdict(reference_sim),
+                            "tolerance": args.ref_tolerance,
+                            "distance_m": reference["distance_m"].tolist(),
+                            "time_alive_s": reference["time_alive_s"].tolist(),
+                            "half_timestep": self_check},
+              "candidates": rows}
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2))
+        print(f"wrote {args.json}")
+    return report
+
+
+if __name__ == "__main__":
+    sys.exit(main() and 0)
