@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -63,7 +64,26 @@ def coevolve_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-render", action="store_true",
                         help="skip the video, filmstrip and joint plot at the end")
+    parser.add_argument("--no-compile-cache", action="store_true",
+                        help=f"do not keep compiled programs in {DEFAULT_COMPILE_CACHE} (or "
+                             "$JAX_COMPILATION_CACHE_DIR) for the next run")
     return parser
+
+
+#: Where compiled XLA programs are kept between runs, unless $JAX_COMPILATION_CACHE_DIR says.
+DEFAULT_COMPILE_CACHE = Path("~/.cache/pinojax/xla")
+
+
+def enable_compile_cache() -> None:
+    """Turn on JAX's persistent compilation cache, so that a resume or another run of the same
+    setting loads the compiled generation step from disk instead of compiling it again
+    (measured on the 2-core CPU: 54 s to compile, 23 s with the cache, most of it tracing)."""
+    import jax
+
+    folder = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(
+        DEFAULT_COMPILE_CACHE.expanduser())
+    jax.config.update("jax_compilation_cache_dir", folder)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
 
 
 def _config_from_args(args):
@@ -88,6 +108,8 @@ def coevolve_main(argv=None) -> int:
             from pinojax.coevolution import LAYOUT
             print(LAYOUT.describe())
             return 0
+        if not args.no_compile_cache:
+            enable_compile_cache()  # before anything is compiled
         from pinojax import runner
 
         if args.resume is not None:

@@ -4,9 +4,14 @@ Compiled MJX functions are expensive on a CPU (tens of seconds), so they are bui
 session and shared between tests.
 """
 
+import os
+import tempfile
+
 import jax
 
 jax.config.update("jax_enable_x64", True)
+# The command line keeps compiled programs on disk; the tests keep theirs out of the user's cache.
+os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="pinojax-xla-"))
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402

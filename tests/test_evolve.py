@@ -133,6 +133,18 @@ def test_existing_run_is_never_overwritten(capsys, full_run):
     assert (full_run / "history.csv").read_bytes() == before
 
 
+def test_compile_cache_goes_where_the_environment_says(monkeypatch, tmp_path):
+    import jax
+
+    before = jax.config.jax_compilation_cache_dir
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path))
+    try:
+        cli.enable_compile_cache()
+        assert jax.config.jax_compilation_cache_dir == str(tmp_path)
+    finally:
+        jax.config.update("jax_compilation_cache_dir", before)
+
+
 def test_describe_genome_lists_every_segment(capsys):
     assert cli.coevolve_main(["--describe-genome"]) == 0
     out = capsys.readouterr().out
