@@ -77,7 +77,7 @@ def latest_population(run_dir: Path, config: runner.RunConfig) -> np.ndarray:
     return generation, np.asarray(state.population[0])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _evaluate(sim: SimConfig, robot: str):
     return jax.jit(runner.problem_for(sim, robot).evaluate)
 
@@ -105,8 +105,8 @@ def native_distances(genes: np.ndarray, sim: SimConfig, robot: str, tolerance: f
         _, metrics = show.replay_genome(g, sim, robot=robot, mj_model=mj_model,
                                         until_stopped=True)
         summary = replay.native_summary(metrics)
-        for key in out:
-            out[key].append(summary[key])
+        for key, values in out.items():
+            values.append(summary[key])
     return {**{k: np.asarray(v) for k, v in out.items()}, "wall_s": time.perf_counter() - t0}
 
 
