@@ -21,7 +21,7 @@ echo "host: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)
 bench() {  # name, then benchmark.py flags
   local name=$1; shift
   echo "== benchmark: $name $*"
-  timeout 240 $py experiments/benchmark.py --episode-s 1.0 --repeats 2 \
+  timeout 360 $py experiments/benchmark.py --episode-s 1.0 --repeats 2 \
     --json "$out/bench_$name.json" "$@"
 }
 
