@@ -41,7 +41,7 @@ from pinojax.config import INTEGRATORS, SimConfig
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
 
 TOLERANCE = 0.05  # relative distance error a fast setting may make
-DEFAULT_CANDIDATES = "euler:0.001:4:8,euler:0.002:4:8,euler:0.002:2:4,euler:0.002:1:4"
+DEFAULT_CANDIDATES = "euler:0.001:1:4,euler:0.001:4:8,euler:0.002:1:4"
 
 
 def parse_candidate(text: str, base: SimConfig) -> SimConfig:
@@ -67,8 +67,9 @@ def label(sim: SimConfig) -> str:
             f"{sim.line_search_iterations} it")
 
 
-def latest_population(run_dir: Path, config: runner.RunConfig) -> np.ndarray:
-    """Genes (P, G) of the first seed's population in the run's latest good checkpoint."""
+def latest_population(run_dir: Path, config: runner.RunConfig) -> tuple[int, np.ndarray]:
+    """(generation, genes (P, G)) of the first seed's population in the run's latest good
+    checkpoint."""
     problem = runner.problem_for(config.sim, config.robot)
     metadata = config.fingerprint(problem.genome.fingerprint())
     template = runner.initial_state(config, problem)
@@ -134,11 +135,20 @@ def main(argv=None) -> dict:
                              f"(default {DEFAULT_CANDIDATES})")
     parser.add_argument("--episode-s", type=float, default=None,
                         help="episode length [s] (default: the run's)")
-    parser.add_argument("--ref-iterations", type=int, default=100)
-    parser.add_argument("--ref-ls-iterations", type=int, default=50)
-    parser.add_argument("--ref-tolerance", type=float, default=1e-10)
-    parser.add_argument("--json", default=None, metavar="PATH")
+    parser.add_argument("--ref-iterations", type=int, default=100,
+                        help="Newton iterations of the reference (default 100)")
+    parser.add_argument("--ref-ls-iterations", type=int, default=50,
+                        help="line-search iterations of the reference (default 50)")
+    parser.add_argument("--ref-tolerance", type=float, default=1e-10,
+                        help="solver tolerance of the reference (default 1e-10)")
+    parser.add_argument("--json", default=None, metavar="PATH", help="write every number here")
     args = parser.parse_args(argv)
+    for name in ("top", "ref_iterations", "ref_ls_iterations"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be at least 1, got "
+                         f"{getattr(args, name)}")
+    if not args.ref_tolerance > 0:
+        parser.error(f"--ref-tolerance must be positive, got {args.ref_tolerance}")
 
     run_dir = Path(args.run)
     try:
@@ -149,8 +159,6 @@ def main(argv=None) -> dict:
         generation, population = latest_population(run_dir, config)
     except (CheckpointError, ValueError) as error:
         parser.exit(2, f"fidelity.py: error: {error}\n")
-    if args.top < 1:
-        parser.error(f"--top must be at least 1, got {args.top}")
 
     own = mjx_distances(population, base, config.robot)
     order = np.argsort(-own["distance_m"])[:args.top]

@@ -208,3 +208,6 @@ def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, 
         fidelity.main([str(full_run), "--candidates", "euler:0.001:1"])
     assert exit_info.value.code == 2
     assert "integrator:timestep_s" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        fidelity.main([str(full_run), "--top", "0"])
+    assert exit_info.value.code == 2 and "--top must be at least 1" in capsys.readouterr().err
