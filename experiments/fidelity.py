@@ -36,7 +36,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from pinojax import replay, runner, show
-from pinojax.coevolution import decode
 from pinojax.config import INTEGRATORS, SimConfig
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
 
@@ -96,15 +95,10 @@ def mjx_distances(genes: np.ndarray, sim: SimConfig, robot: str) -> dict:
 def native_distances(genes: np.ndarray, sim: SimConfig, robot: str, tolerance: float) -> dict:
     """The same numbers from the C engine (float64) under `sim`, solver tolerance `tolerance`."""
     out = {"distance_m": [], "time_alive_s": [], "fell": [], "diverged": []}
-    problem = runner.problem_for(sim, robot)
     t0 = time.perf_counter()
     for g in genes:
-        with jax.enable_x64(True):
-            lengths = np.asarray(decode(jnp.asarray(g, jnp.float64)).lengths_m)
-        mj_model = problem.robot.compile(tuple(float(x) for x in lengths))
-        mj_model.opt.tolerance = tolerance
-        _, metrics = show.replay_genome(g, sim, robot=robot, mj_model=mj_model,
-                                        until_stopped=True)
+        _, metrics = show.replay_genome(g, sim, robot=robot, until_stopped=True,
+                                        tolerance=tolerance)
         summary = replay.native_summary(metrics)
         for key, values in out.items():
             values.append(summary[key])

@@ -9,7 +9,7 @@
 #           checkpoints; resume with RESUME=path/to/run.tgz), packed into OUT_DIR/coevolve.tgz;
 # seeds     a slice of `coevolve --seeds 32` (5 generations), timed per generation.
 set -u
-out=${1:?usage: perf_suite.sh OUT_DIR [bench|coevolve|seeds]...}
+out=${1:?usage: perf_suite.sh OUT_DIR [bench|triton|coevolve|seeds]...}
 shift
 mkdir -p "$out"
 py=${PYTHON:-python3}

@@ -76,8 +76,7 @@ DEFAULT_COMPILE_CACHE = Path("~/.cache/pinojax/xla")
 
 def enable_compile_cache() -> None:
     """Turn on JAX's persistent compilation cache, so that a resume or another run of the same
-    setting loads the compiled generation step from disk instead of compiling it again
-    (measured on the 2-core CPU: 54 s to compile, 23 s with the cache, most of it tracing)."""
+    setting loads the compiled generation step from disk instead of compiling it again."""
     import jax
 
     folder = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(

@@ -22,6 +22,7 @@ Shapes: `T` recorded control steps, `nq` generalized positions, `N` video frames
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import warnings
@@ -185,12 +186,14 @@ def write_joint_plot(run: Run, path=None) -> str:
 
 
 def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjModel | None = None,
-                  steps: int | None = None, until_stopped: bool = False):
+                  steps: int | None = None, until_stopped: bool = False,
+                  tolerance: float | None = None):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
 
     The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
     the genome's lengths. The controller and PD gains are the co-evolution problem's, so this
     is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
+    `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
     See `pinojax.replay.native_episode` for the record and the metrics.
     """
     from pinojax.robots import Layout
@@ -200,6 +203,10 @@ def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjMode
         phenotype = decode(jnp.asarray(genes, dtype=jnp.float64))
         if mj_model is None:
             mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
+        elif tolerance is not None:
+            mj_model = copy.deepcopy(mj_model)  # leave the caller's model as it was
+        if tolerance is not None:
+            mj_model.opt.tolerance = tolerance
         layout = Layout.from_model(problem.robot, mj_model)
         return replay.native_episode(
             mj_model, layout, sim, problem.controller, phenotype.controller,

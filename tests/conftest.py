@@ -4,7 +4,10 @@ Compiled MJX functions are expensive on a CPU (tens of seconds), so they are bui
 session and shared between tests.
 """
 
+import importlib.util
 import os
+import pathlib
+import sys
 import tempfile
 
 import jax
@@ -65,3 +68,13 @@ def trajectory_fn(biped):
 @pytest.fixture(scope="session")
 def nominal_mjx(biped):
     return rollout.configure(biped["mj_model"], PHYSICS_SIM)
+
+
+def load_experiment(name: str):
+    """The script experiments/<name>.py imported as the module `experiments_<name>`."""
+    path = pathlib.Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"experiments_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up here
+    spec.loader.exec_module(module)
+    return module

@@ -4,26 +4,21 @@ It compiles its own rollout (population 2, 20 steps; about 25 s on a 2-core CPU,
 compiling) and shares no compiled program with other tests.
 """
 
-import importlib.util
 import json
-import pathlib
 import sys
 
 import jax
 import mujoco
 import pytest
 
-BENCHMARK = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "benchmark.py"
+from conftest import load_experiment
 
 
 @pytest.fixture(scope="module")
 def benchmark():
-    spec = importlib.util.spec_from_file_location("experiments_benchmark", BENCHMARK)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up here
-    spec.loader.exec_module(module)
+    module = load_experiment("benchmark")
     yield module
-    del sys.modules[spec.name]
+    del sys.modules[module.__name__]
 
 
 def test_tiny_run_writes_positive_throughput(benchmark, tmp_path, capsys):

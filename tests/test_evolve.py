@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import load_experiment
 from pinojax import cli, runner
 from pinojax.config import SimConfig
 from pinojax.io.checkpoint import Checkpointer
@@ -172,22 +173,8 @@ def read_history_two(tmp_path):
     return read_history(tmp_path / "one")
 
 
-def _experiment(name):
-    """An experiments/ script imported as a module."""
-    import importlib.util
-    import pathlib
-    import sys
-
-    path = pathlib.Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"experiments_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up here
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, capsys):
-    fidelity = _experiment("fidelity")
+    fidelity = load_experiment("fidelity")
     sim = TINY.sim
     own = f"euler:{sim.timestep_s}:{sim.solver_iterations}:{sim.line_search_iterations}"
     path = tmp_path / "fidelity.json"
