@@ -2,7 +2,7 @@
 
 For each population size P the benchmark measures
 
-- **MJX**: `rollout.simulate` vmapped over P genomes, each with its own random morphology
+- **MJX**: `rollout.simulate_population` over P genomes, each with its own random morphology
   (thigh and shank uniform in [0.06, 0.2] m, the upper body from `biped10.lengths_from_leg`),
   random but plausible CPG-walker parameters and a random initial posture and velocity. Falls
   and stalls are switched off (`fall_clearance_m=-1e9`, `stall_time_s=1e9`) so that every
@@ -269,15 +269,15 @@ def build_models(setup: Setup, lengths: jax.Array):
 
 
 def make_evaluate(setup: Setup, sim: SimConfig, in_axes):
-    """`(models, params, initial) -> EpisodeMetrics (P,)`, vmapped over the population."""
+    """`(models, params, initial) -> EpisodeMetrics (P,)`: the population's batched rollout."""
     spec = setup.spec
 
-    def one(model, params, initial):
-        return rollout.simulate(model, setup.layout, sim, setup.controller, params, initial,
-                                kp=spec.kp_nm_per_rad, kd=spec.kd_nms_per_rad,
-                                torque_limit=spec.torque_limit_nm)
+    def evaluate(models, params, initial):
+        return rollout.simulate_population(
+            models, in_axes, setup.layout, sim, setup.controller, params, initial,
+            kp=spec.kp_nm_per_rad, kd=spec.kd_nms_per_rad, torque_limit=spec.torque_limit_nm)
 
-    return jax.vmap(one, in_axes=(in_axes, 0, 0))
+    return evaluate
 
 
 def _shard(models, in_axes, params, initial, mesh: Mesh | None):
@@ -477,8 +477,8 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
         f"gen s = that best time (one population, full episode of "
         f"{config.physics_steps} steps = {config.physics_steps * sim.timestep_s:g} s).",
         f"MJX: {device['device_kind']} x{config.devices or 1}, {device['jax_float']}, "
-        f"rollout.simulate "
-        f"vmapped (CPG controller, PD, metrics), falls/stalls disabled; compile = lower+compile.",
+        f"rollout.simulate_population "
+        f"(CPG controller, PD, metrics), falls/stalls disabled; compile = lower+compile.",
         f"physics: {sim.integrator}, dt {sim.timestep_s:g} s, solver {sim.solver_iterations} "
         f"iterations / {sim.line_search_iterations} line search.",
     ]

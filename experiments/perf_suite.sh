@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
 # The GPU measurements behind experiments/PERF.md, in one command:
-#   bash experiments/perf_suite.sh OUT_DIR [bench|triton|coevolve|seeds]...
+#   bash experiments/perf_suite.sh OUT_DIR [bench|big|triton|compile|determinism|coevolve|seeds]...
 # bench     the benchmark at the default setting (with the C engine on all host cores) and at
 #           the former default of 4 solver iterations / 8 line search;
+# big       the benchmark at 32768 robots, with the C engine;
 # triton    the benchmark with XLA's Triton GEMM flag (no C engine);
+# compile   compile time of the pop-100 generation step: default flags, autotuning off, Triton
+#           GEMM off (each in a fresh process, no cache);
+# determinism  three 40-generation pop-100 runs: without and twice with
+#           --xla_gpu_deterministic_ops, sharing one persistent compilation cache per flag
+#           setting (so the second deterministic run also measures a cache hit);
 # coevolve  a paper-scale co-evolution (population 100, 300 generations, default setting),
 #           stopped by SIGTERM once this script has run $STOP_AT seconds (default 540; it
 #           checkpoints; resume with RESUME=path/to/run.tgz), packed into OUT_DIR/coevolve.tgz;
-# seeds     a slice of `coevolve --seeds 32` (5 generations), timed per generation.
+#           its history.csv is copied to OUT_DIR;
+# seeds     the same for `coevolve --seeds 32` (32 x 100 robots), packed into seeds32.tgz.
 set -u
-out=${1:?usage: perf_suite.sh OUT_DIR [bench|triton|coevolve|seeds]...}
+out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
 mkdir -p "$out"
 py=${PYTHON:-python3}
@@ -25,37 +32,56 @@ bench() {  # name, then benchmark.py flags
     --json "$out/bench_$name.json" "$@"
 }
 
+timed_run() {  # name, then coevolve flags of a new run: 300 generations until $STOP_AT
+  local name=$1 run=/tmp/$1_run; shift
+  local args=("$@" --out "$run")
+  rm -rf "$run"
+  if [ -n "${RESUME:-}" ]; then
+    mkdir -p "$run" && tar xzf "$RESUME" -C "$run"
+    args=(--resume "$run")
+  fi
+  local limit=$(( ${STOP_AT:-540} - SECONDS ))
+  echo "== coevolve ${args[*]} --generations 300 for at most $limit s"
+  timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py "${args[@]}" \
+    --generations 300 --no-render --no-progress
+  tail -n 3 "$run/history.csv"
+  cp "$run/history.csv" "$out/${name}_history.csv"
+  tar czf "$out/$name.tgz" -C "$run" .
+}
+
 for part in "$@"; do
   case $part in
     bench)
       bench default --sizes 100,1000,4096,16384
       bench it4 --sizes 100,16384 --solver-iterations 4 --ls-iterations 8
       ;;
+    big)
+      bench big --sizes 32768
+      ;;
     triton)
       XLA_FLAGS=--xla_gpu_triton_gemm_any=true bench triton --sizes 100,16384 --no-native
       ;;
-    coevolve)
-      run=/tmp/coevolve_run
-      if [ -n "${RESUME:-}" ]; then
-        rm -rf "$run" && mkdir -p "$run" && tar xzf "$RESUME" -C "$run"
-        args=(--resume "$run")
-      else
-        rm -rf "$run"
-        args=(--pop 100 --out "$run")
-      fi
-      limit=$(( ${STOP_AT:-540} - SECONDS ))
-      echo "== coevolve ${args[*]} --generations 300 for at most $limit s"
-      timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py "${args[@]}" \
-        --generations 300 --no-render --no-progress
-      tail -n 3 "$run/history.csv"
-      tar czf "$out/coevolve.tgz" -C "$run" .
+    compile)
+      for flags in "" --xla_gpu_autotune_level=0 --xla_gpu_enable_triton_gemm=false; do
+        name=${flags:-default}; name=${name#--xla_gpu_}; name=${name%%=*}
+        echo "== compile time: ${flags:-default flags}"
+        XLA_FLAGS=$flags timeout 240 $py experiments/compile_time.py --pop 100 \
+          --json "$out/compile_$name.json"
+      done
       ;;
-    seeds)
-      echo "== coevolve --seeds 32 (5 generations)"
-      timeout -s TERM -k 60 240 $py experiments/coevolve.py --pop 100 --seeds 32 \
-        --generations 5 --out /tmp/seeds32 --no-render --no-progress
-      cp /tmp/seeds32/history.csv "$out/seeds32_history.csv"
+    determinism)
+      for name in plain det1 det2; do
+        flags=; [ "$name" = plain ] || flags=--xla_gpu_deterministic_ops=true
+        echo "== coevolve --pop 100 --generations 40 ${flags:-(default flags)}"
+        rm -rf "/tmp/det_$name"
+        XLA_FLAGS=$flags JAX_COMPILATION_CACHE_DIR=/tmp/xla_cache_${flags:+det} \
+          timeout 240 $py experiments/coevolve.py --pop 100 --generations 40 \
+          --out "/tmp/det_$name" --no-render --no-progress
+        cp "/tmp/det_$name/history.csv" "$out/det_${name}_history.csv"
+      done
       ;;
+    coevolve) timed_run coevolve --pop 100 ;;
+    seeds) timed_run seeds32 --pop 100 --seeds 32 ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done

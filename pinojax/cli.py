@@ -64,6 +64,19 @@ def coevolve_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-render", action="store_true",
                         help="skip the video, filmstrip and joint plot at the end")
+    cluster = parser.add_argument_group(
+        "several processes (jax.distributed; see the README)",
+        "Start one process per host (or per GPU), all with the same flags and a --out on a "
+        "shared filesystem; --devices then counts the devices of all processes.")
+    cluster.add_argument("--distributed", action="store_true",
+                         help="join a multi-process run; without the three flags below, JAX "
+                              "reads them from SLURM or Open MPI")
+    cluster.add_argument("--coordinator", default=None, metavar="HOST:PORT",
+                         help="address of process 0 (implies --distributed)")
+    cluster.add_argument("--num-processes", type=int, default=None,
+                         help="processes in the run (implies --distributed)")
+    cluster.add_argument("--process-id", type=int, default=None,
+                         help="this process's index, 0 .. N-1 (implies --distributed)")
     parser.add_argument("--no-compile-cache", action="store_true",
                         help=f"do not keep compiled programs in {DEFAULT_COMPILE_CACHE} (or "
                              "$JAX_COMPILATION_CACHE_DIR) for the next run")
@@ -83,6 +96,27 @@ def enable_compile_cache() -> None:
         DEFAULT_COMPILE_CACHE.expanduser())
     jax.config.update("jax_compilation_cache_dir", folder)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+
+
+def init_distributed(coordinator: str | None = None, num_processes: int | None = None,
+                     process_id: int | None = None) -> None:
+    """Join a multi-process JAX run (`jax.distributed.initialize`); call before any JAX work.
+
+    Arguments left None are detected from the cluster environment (SLURM, Open MPI). On CPU the
+    processes exchange data through gloo.
+    """
+    import jax
+
+    if num_processes is not None and num_processes < 1:
+        raise ValueError(f"--num-processes must be at least 1, got {num_processes}")
+    if process_id is not None and num_processes is not None and not 0 <= process_id < num_processes:
+        raise ValueError(f"--process-id must be in [0, {num_processes}), got {process_id}")
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    try:
+        jax.distributed.initialize(coordinator, num_processes, process_id)
+    except (RuntimeError, ValueError) as error:
+        message = " ".join(str(error).split())
+        raise ValueError(f"cannot join the multi-process run: {message[:300]}") from None
 
 
 def _config_from_args(args):
@@ -107,6 +141,9 @@ def coevolve_main(argv=None) -> int:
             from pinojax.coevolution import LAYOUT
             print(LAYOUT.describe())
             return 0
+        cluster = (args.coordinator, args.num_processes, args.process_id)
+        if args.distributed or any(value is not None for value in cluster):
+            init_distributed(*cluster)
         if not args.no_compile_cache:
             enable_compile_cache()  # before anything is compiled
         from pinojax import runner
@@ -133,7 +170,10 @@ def coevolve_main(argv=None) -> int:
         parser.exit(2, f"{parser.prog}: error: {error}\n")
     except KeyboardInterrupt:
         parser.exit(130, "interrupted\n")
-    _print_summary(folder)
+    import jax
+
+    if jax.process_index() == 0:
+        _print_summary(folder)
     return 0
 
 

@@ -120,10 +120,9 @@ class CoevolutionProblem:
         with jax.named_scope("build_models"):
             models, in_axes = morphology.build_models(self.model, self.index, phenotype.lengths_m,
                                                       self.robot.spec)
-        simulate = lambda m, p, i: rollout.simulate(m, self.layout, self.sim, self.controller,
-                                                    p, i, **self.pd_gains)
-        return jax.vmap(simulate, in_axes=(in_axes, 0, 0))(models, phenotype.controller,
-                                                           phenotype.initial)
+        return rollout.simulate_population(models, in_axes, self.layout, self.sim,
+                                           self.controller, phenotype.controller,
+                                           phenotype.initial, **self.pd_gains)
 
     @functools.cached_property
     def jit_trajectory(self):

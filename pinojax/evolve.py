@@ -74,7 +74,34 @@ def generation_step(state: EvolutionState, ga_params: GAParams, *, problem,
     """Evaluate `state.population`, then breed the next one. Returns (state, metrics dict)."""
     with jax.named_scope("evaluate"):
         metrics = problem.evaluate(state.population)
-        fitness = objectives.evaluate(objective, metrics)[:, 0]
+    return next_state(state, metrics, ga_params, problem=problem, objective=objective,
+                      num_elites=num_elites)
+
+
+def seeds_generation_step(states: EvolutionState, ga_params: GAParams, *, problem,
+                          objective: str, num_elites: int):
+    """`generation_step` of S independent runs, batched (S, ...): one rollout of all S x P robots.
+
+    The same as `jax.vmap(generation_step)`, but the population of every seed goes through one
+    `problem.evaluate`, so the rollout is batched (and traced) once rather than twice.
+    """
+    seeds, size, genes = states.population.shape
+    # Robot-major order (P, S): a sharding of the population axis stays one block per device.
+    robots = jnp.swapaxes(states.population, 0, 1).reshape(size * seeds, genes)
+    with jax.named_scope("evaluate"):
+        metrics = problem.evaluate(robots)
+    metrics = jax.tree_util.tree_map(
+        lambda x: jnp.swapaxes(x.reshape(size, seeds, *x.shape[1:]), 0, 1), metrics)
+    advance = functools.partial(next_state, problem=problem, objective=objective,
+                                num_elites=num_elites)
+    return jax.vmap(advance, in_axes=(0, 0, None))(states, metrics, ga_params)
+
+
+def next_state(state: EvolutionState, metrics, ga_params: GAParams, *, problem,
+               objective: str, num_elites: int):
+    """Score the evaluated `state.population` (its episode `metrics`), keep the best, breed the
+    next population. Returns (state, metrics dict)."""
+    fitness = objectives.evaluate(objective, metrics)[:, 0]
     log = generation_metrics(fitness, metrics, state.population, problem)
 
     ranked = sanitize_fitness(fitness)

@@ -1,8 +1,8 @@
 """One genome's episode in MJX, and the metrics the experiments score it on.
 
 An episode is a `lax.while_loop` over chunks of control steps (each chunk a `lax.scan`): the
-loop ends when the robot has stopped (fallen, stalled, diverged) or the episode is over. Under
-`jax.vmap` over a population, the loop runs until every robot has stopped, so a batch whose
+loop ends when the robot has stopped (fallen, stalled, diverged) or the episode is over. For a
+population (`simulate_population`) the loop runs until every robot has stopped, so a batch whose
 robots all fall in the first second costs about a second of simulation, not the whole episode.
 
 A robot that has stopped keeps its metrics from the moment it stopped ("alive mask"). A robot
@@ -80,8 +80,9 @@ def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
 
 
 def configure(mj_model: mujoco.MjModel, sim: SimConfig) -> mjx.Model:
-    """The MJX model of `mj_model` under the settings of `sim`."""
-    return mjx.put_model(with_options(mj_model, sim))
+    """The MJX model of `mj_model` under the settings of `sim`, on this process's first device
+    (MJX's default, `jax.devices()[0]`, belongs to process 0 in a multi-process run)."""
+    return mjx.put_model(with_options(mj_model, sim), device=jax.local_devices()[0])
 
 
 def initial_data(model: mjx.Model, layout: Layout, initial: InitialState,
@@ -212,23 +213,57 @@ def _start(model, layout, sim, controller, params, initial) -> _Carry:
                   chunk=jnp.array(0, jnp.int32))
 
 
+def _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry) -> _Carry:
+    """`sim.control_steps_per_chunk` control steps of one robot."""
+    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
+                             torque_limit)
+    carry = jax.lax.fori_loop(0, sim.control_steps_per_chunk, lambda _, c: step(c), carry)
+    return dataclasses.replace(carry, chunk=carry.chunk + 1)
+
+
+def _running(sim: SimConfig, carry: _Carry) -> jax.Array:
+    return carry.alive & (carry.chunk < sim.num_chunks)
+
+
 def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
              params, initial: InitialState, *, kp: float, kd: float,
              torque_limit: float) -> EpisodeMetrics:
-    """Roll out one genome's episode and return its metrics (vmap it over a population)."""
-    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
-                             torque_limit)
+    """Roll out one genome's episode and return its metrics (for a population, use
+    `simulate_population`)."""
+    chunk = functools.partial(_chunk, model, layout, sim, controller, params, kp, kd,
+                              torque_limit)
+    with jax.named_scope("rollout"):
+        carry = jax.lax.while_loop(functools.partial(_running, sim), chunk,
+                                   _start(model, layout, sim, controller, params, initial))
+    return carry.metrics
+
+
+def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimConfig,
+                        controller: Controller, params, initial: InitialState, *, kp: float,
+                        kd: float, torque_limit: float) -> EpisodeMetrics:
+    """Roll out a population's episodes together and return their metrics (P, ...).
+
+    `models` and `model_axes` are what `morphology.build_models` returns (only the edited fields
+    carry the population axis); `params` and `initial` have a leading (P,) axis. Chunks run
+    while any robot is running; a robot that has stopped is frozen. That is what
+    `jax.vmap(simulate)` computes, to the bit, but with the loop written at the population level
+    tracing batches its body once rather than iterating to a fixpoint of batched carries,
+    which makes compiling the generation step several seconds faster.
+    """
+    def chunk_one(model, params, carry):
+        return _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry)
 
     def chunk(carry):
-        carry = jax.lax.fori_loop(0, sim.control_steps_per_chunk, lambda _, c: step(c), carry)
-        return dataclasses.replace(carry, chunk=carry.chunk + 1)
+        new = jax.vmap(chunk_one, in_axes=(model_axes, 0, 0))(models, params, carry)
+        running = _running(sim, carry)
+        return jax.tree_util.tree_map(
+            lambda n, o: jnp.where(running.reshape(running.shape + (1,) * (n.ndim - 1)), n, o),
+            new, carry)
 
-    def running(carry):
-        return carry.alive & (carry.chunk < sim.num_chunks)
-
+    start = jax.vmap(lambda m, p, i: _start(m, layout, sim, controller, p, i),
+                     in_axes=(model_axes, 0, 0))(models, params, initial)
     with jax.named_scope("rollout"):
-        carry = jax.lax.while_loop(running, chunk,
-                                   _start(model, layout, sim, controller, params, initial))
+        carry = jax.lax.while_loop(lambda c: jnp.any(_running(sim, c)), chunk, start)
     return carry.metrics
 
 

@@ -13,6 +13,7 @@ import json
 import signal
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -169,6 +170,37 @@ def problem_for(sim: SimConfig, robot: str = "biped10") -> CoevolutionProblem:
     return CoevolutionProblem(sim)
 
 
+def place(state, sharding):
+    """`state` laid out as `sharding` says (a tree of shardings, or None to leave it), also when
+    the devices belong to several processes (every process passes the same values)."""
+    if sharding is None:
+        return state
+
+    def put(x, s):
+        if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):  # typed keys: put their data
+            return jax.random.wrap_key_data(jax.device_put(jax.random.key_data(x), s),
+                                            impl=jax.random.key_impl(x))
+        return jax.device_put(x, s)
+
+    return jax.tree_util.tree_map(put, state, sharding)
+
+
+def _check_processes(devices: int) -> None:
+    """A run of several processes must shard over the devices of all of them."""
+    if jax.process_count() > 1 and devices != jax.device_count():
+        raise ValueError(f"a run of {jax.process_count()} processes shards the population over "
+                         f"all their {jax.device_count()} devices: pass --devices "
+                         f"{jax.device_count()}")
+
+
+def _any_process(flag: bool) -> bool:
+    """True on every process if `flag` is true on any (a stop request reaches them all)."""
+    if jax.process_count() == 1:
+        return flag
+    from jax.experimental import multihost_utils
+    return bool(np.any(multihost_utils.process_allgather(np.array(flag))))
+
+
 def state_sharding(devices: int):
     """Shardings of the (seeds,)-batched EvolutionState: population axis over `devices`.
 
@@ -188,29 +220,49 @@ def state_sharding(devices: int):
                                  generation=whole, key=whole)
 
 
+class CompileTime(NamedTuple):
+    """Wall seconds spent making the generation step runnable."""
+
+    trace_s: float
+    """Tracing the Python functions and lowering them to StableHLO."""
+    xla_s: float
+    """XLA compiling the lowered program (or loading it from the persistent cache)."""
+
+    @property
+    def total_s(self) -> float:
+        return self.trace_s + self.xla_s
+
+
 @functools.lru_cache(maxsize=8)
 def compiled_step(sim: SimConfig, robot: str, objective: str, population_size: int,
                   seeds: int, num_elites: int, genome_size: int, devices: int = 1):
-    """The compiled (seeds-vmapped, optionally sharded) generation step and its compile time."""
+    """The compiled (seeds-vmapped, optionally sharded) generation step and its CompileTime."""
     problem = problem_for(sim, robot)
     sharding = state_sharding(devices)
-    step = jax.jit(jax.vmap(
-        lambda s, p: evolve.generation_step(s, p, problem=problem, objective=objective,
-                                            num_elites=num_elites),
-        in_axes=(0, None)), out_shardings=None if sharding is None else (sharding, None))
+    # Metrics come back replicated, so that every process can read them.
+    step = jax.jit(functools.partial(evolve.seeds_generation_step, problem=problem,
+                                     objective=objective, num_elites=num_elites),
+                   out_shardings=None if sharding is None else (sharding, sharding.generation))
     state = jax.eval_shape(lambda: _initial_states(0, seeds, population_size, genome_size))
     if sharding is not None:
         state = jax.tree_util.tree_map(
             lambda x, s: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=s), state, sharding)
     t0 = time.perf_counter()
-    compiled = step.lower(state, GAConfig().params()).compile()
-    return compiled, time.perf_counter() - t0
+    lowered = step.lower(state, GAConfig().params())
+    t1 = time.perf_counter()
+    compiled = lowered.compile()
+    return compiled, CompileTime(trace_s=t1 - t0, xla_s=time.perf_counter() - t1)
 
 
 def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = True,
         render: bool = False, log=print) -> Path:
     """Run (or resume) the co-evolution described by `config` in `out_dir`; returns the folder."""
     out_dir = Path(out_dir)
+    _check_processes(config.devices)
+    primary = jax.process_index() == 0  # the process that writes files other than checkpoints
+    if not primary:
+        def log(*args, **kwargs):
+            pass
     problem = problem_for(config.sim, config.robot)
     metadata = config.fingerprint(problem.genome.fingerprint())
     template = initial_state(config, problem)
@@ -218,52 +270,63 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     if resume:
         checkpointer = Checkpointer(out_dir, metadata)
         start, state = checkpointer.restore(template)
-        history = results.read_history(out_dir, before_generation=start)
+        history = results.read_history(out_dir, before_generation=start) if primary else []
         log(f"resuming {out_dir} at generation {start} of {config.ga.generations}")
     else:
-        results.create_run_folder(out_dir, config.to_dict())
+        if primary:
+            results.create_run_folder(out_dir, config.to_dict())
+        _sync_processes("run folder created")
         checkpointer = Checkpointer(out_dir, metadata)
         start, state, history = 0, template, []
 
     ga_params = config.ga.params()
-    compiled, compile_s = compiled_step(config.sim, config.robot, config.objective,
-                                        config.ga.population_size, config.seeds,
-                                        config.ga.num_elites, problem.genome.size,
-                                        config.devices)
-    sharding = state_sharding(config.devices)
-    if sharding is not None:
-        state = jax.device_put(state, sharding)
-    log(f"compiled the generation step in {compile_s:.1f} s "
-        f"({config.seeds} x {config.ga.population_size} robots on {config.devices} "
+    compiled, compile_time = compiled_step(config.sim, config.robot, config.objective,
+                                           config.ga.population_size, config.seeds,
+                                           config.ga.num_elites, problem.genome.size,
+                                           config.devices)
+    state = place(state, state_sharding(config.devices))
+    log(f"compiled the generation step in {compile_time.total_s:.1f} s "
+        f"(tracing {compile_time.trace_s:.1f} s, XLA {compile_time.xla_s:.1f} s; "
+        f"{config.seeds} x {config.ga.population_size} robots on {config.devices} "
         f"{jax.devices()[0].platform} device(s))")
 
-    bar = _progress_bar(progress, start, config.ga.generations)
+    bar = _progress_bar(progress and primary, start, config.ga.generations)
     generation = start
     with _StopRequest() as stop:
-        while generation < config.ga.generations and not stop.requested:
+        while generation < config.ga.generations and not _any_process(stop.requested):
             t0 = time.perf_counter()
             state, metrics = compiled(state, ga_params)
             metrics = jax.device_get(metrics)
             wall = time.perf_counter() - t0
             rows = results.history_rows(generation, metrics, wall)
-            results.append_history(out_dir, rows)
+            if primary:
+                results.append_history(out_dir, rows)
             history.extend(rows)
             generation += 1
             if generation % config.checkpoint_every == 0 or generation == config.ga.generations:
                 checkpointer.save(generation, state)
             _update_bar(bar, rows, wall)
-        if stop.requested and generation < config.ga.generations:
+        if generation < config.ga.generations:  # stopped by a request
             checkpointer.save(generation, state)
             log(f"\nstopped at generation {generation}; continue with --resume {out_dir}")
     if bar is not None:
         bar.close()
     checkpointer.close()
+    if not primary:
+        return out_dir
 
     results.write_results(out_dir, problem, state, history, config)
     if render:
         from pinojax import show
         show.show(out_dir, log=log)  # skips the video (one logged line) where OpenGL is missing
     return out_dir
+
+
+def _sync_processes(name: str) -> None:
+    """Wait until every process of a multi-process run has got here."""
+    if jax.process_count() > 1:
+        from jax.experimental import multihost_utils
+        multihost_utils.sync_global_devices(name)
 
 
 def _progress_bar(enabled, start, total):

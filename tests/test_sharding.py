@@ -1,29 +1,43 @@
-"""The population sharded over several (host) devices gives the single-device results."""
+"""The population sharded over several devices, of one process or of several (jax.distributed),
+gives the single-device results."""
 
+import csv
 import os
+import socket
 import subprocess
 import sys
 import textwrap
 
-SCRIPT = textwrap.dedent("""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pinojax import cli, runner
+from pinojax.io.checkpoint import restore_checkpoint
+
+GENERATIONS, POPULATION, SEEDS = 3, 8, 2
+#: The run both tests make, as coevolve flags (4 / 8 solver iterations: see conftest).
+RUN_FLAGS = ["--pop", str(POPULATION), "--generations", str(GENERATIONS), "--seeds", str(SEEDS),
+             "--timestep-s", "0.002", "--episode-s", "0.3", "--solver-iterations", "4",
+             "--ls-iterations", "8"]
+#: The two-process run: four devices in all, a checkpoint before the last one.
+SHARDING_FLAGS = ["--devices", "4", "--checkpoint-every", "2"]
+
+SCRIPT = textwrap.dedent(f"""
+    import sys
     import jax, numpy as np
-    from pinojax import runner
-    from pinojax.config import SimConfig
+    from pinojax import cli, runner
 
     assert len(jax.devices()) == 4, jax.devices()
-    config = runner.RunConfig(ga=runner.GAConfig(population_size=8, generations=3),
-                              sim=SimConfig(timestep_s=0.002, episode_s=0.3,
-                                            solver_iterations=4, line_search_iterations=8),
-                              seeds=2)
+    config = cli._config_from_args(cli.coevolve_parser().parse_args({RUN_FLAGS!r}))
     problem = runner.problem_for(config.sim)
-    results = {}
+    results = {{}}
     for devices in (1, 4):
-        step, _ = runner.compiled_step(config.sim, "biped10", "distance", 8, 2, 2,
-                                       problem.genome.size, devices)
-        state = runner.initial_state(config, problem)
-        sharding = runner.state_sharding(devices)
-        if sharding is not None:
-            state = jax.device_put(state, sharding)
+        step, _ = runner.compiled_step(config.sim, "biped10", "distance", {POPULATION},
+                                       {SEEDS}, 2, problem.genome.size, devices)
+        state = runner.place(runner.initial_state(config, problem),
+                             runner.state_sharding(devices))
         history = []
         for _ in range(config.ga.generations):
             state, metrics = step(state, config.ga.params())
@@ -33,14 +47,76 @@ SCRIPT = textwrap.dedent("""
         results[devices] = (np.asarray(state.population), np.array(history))
     np.testing.assert_allclose(results[1][1], results[4][1], rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(results[1][0], results[4][0], rtol=1e-5, atol=1e-6)
+    np.savez(sys.argv[1], population=results[1][0], fitness_mean=results[1][1])
     print("SHARDED-EQUAL", np.abs(results[1][0] - results[4][0]).max())
 """)
 
 
-def test_sharded_run_equals_single_device():
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
-               JAX_PLATFORMS="cpu")
-    done = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True,
-                          text=True, timeout=900)
+def _env(host_devices: int) -> dict:
+    return dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={host_devices}",
+                JAX_PLATFORMS="cpu")
+
+
+@pytest.fixture(scope="module")
+def single_device(tmp_path_factory):
+    """The run on one device and on four of one process: (stdout, saved single-device arrays)."""
+    path = tmp_path_factory.mktemp("sharding") / "single.npz"
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(path)], env=_env(4),
+                          capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert "SHARDED-EQUAL" in done.stdout
+    return done.stdout, np.load(path)
+
+
+def test_sharded_run_equals_single_device(single_device):
+    assert "SHARDED-EQUAL" in single_device[0]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def test_two_processes_equal_single_device(single_device, tmp_path):
+    """`coevolve --distributed` in two processes of two devices each: the same history, and a
+    checkpoint of the same population, as one device."""
+    run = tmp_path / "run"
+    port = _free_port()
+    processes = [subprocess.Popen(
+        [sys.executable, "-m", "pinojax", "coevolve", *RUN_FLAGS, *SHARDING_FLAGS,
+         "--coordinator", f"localhost:{port}", "--num-processes", "2", "--process-id", str(i),
+         "--out", str(run), "--no-render", "--no-progress"],
+        env=_env(2), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (0, 1)]
+    try:
+        outputs = [p.communicate(timeout=900) for p in processes]
+    finally:
+        for p in processes:
+            p.kill()
+    for p, (_, err) in zip(processes, outputs):
+        assert p.returncode == 0, err[-3000:]
+    assert "results in" in outputs[0][0] and "results in" not in outputs[1][0]
+
+    with (run / "history.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == GENERATIONS * SEEDS  # written once, by process 0
+    mean = np.zeros((GENERATIONS, SEEDS))
+    for row in rows:
+        mean[int(float(row["generation"])), int(float(row["seed"]))] = float(row["fitness/mean"])
+    expected = single_device[1]
+    np.testing.assert_allclose(mean, expected["fitness_mean"], rtol=1e-5, atol=1e-6)
+
+    config = runner.load_config(run)
+    assert config == cli._config_from_args(cli.coevolve_parser().parse_args(
+        RUN_FLAGS + SHARDING_FLAGS))
+    problem = runner.problem_for(config.sim)
+
+    def float32(x):  # the run's dtype; this test process runs in x64
+        return (jax.ShapeDtypeStruct(x.shape, np.float32)
+                if jnp.issubdtype(x.dtype, jnp.floating) else x)
+
+    template = jax.tree_util.tree_map(float32, runner.initial_state(config, problem))
+    generation, state = restore_checkpoint(run, template,
+                                           config.fingerprint(problem.genome.fingerprint()))
+    assert generation == GENERATIONS
+    np.testing.assert_allclose(np.asarray(state.population), expected["population"],
+                               rtol=1e-5, atol=1e-6)

@@ -22,13 +22,14 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from pinojax.control import matsuoka
 from pinojax.control.base import Controller, Observation
 
 NEURONS_PER_LEG = 4
 #: Neurons whose joint is the hip pitch (True) or the knee (False), in [Hf, He, Kf, Ke] order.
-_IS_HIP = jnp.array([True, True, False, False])
+_IS_HIP = np.array([True, True, False, False])  # numpy: importing must not start JAX
 
 
 @jax.tree_util.register_dataclass

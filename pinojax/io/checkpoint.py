@@ -44,6 +44,7 @@ from typing import Any, TypeVar
 import jax
 import numpy as np
 import orbax.checkpoint as ocp
+from jax.experimental import multihost_utils
 
 __all__ = [
     "CHECKPOINTS_FOLDER",
@@ -134,10 +135,14 @@ class Checkpointer:
             arrays[name], manifest_leaves[name] = _to_stored(name, leaf)
         manifest = {"format": _MANIFEST_FORMAT, "leaves": manifest_leaves}
 
-        # Clear what an interrupted save or an abandoned later run left behind
-        self.directory.mkdir(parents=True, exist_ok=True)
-        for leftover in self.directory.glob(f"*{ocp.path.step.TMP_DIR_SUFFIX}*"):
-            shutil.rmtree(leftover, ignore_errors=True)
+        # Clear what an interrupted save or an abandoned later run left behind (one process
+        # of a multi-process run does it; orbax then writes every process's shards)
+        if jax.process_index() == 0:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            for leftover in self.directory.glob(f"*{ocp.path.step.TMP_DIR_SUFFIX}*"):
+                shutil.rmtree(leftover, ignore_errors=True)
+        if jax.process_count() > 1:
+            multihost_utils.sync_global_devices(f"checkpoint {generation} folder ready")
         existing = self.generations()
         later = [step for step in existing if step > generation]
         if later:
@@ -358,7 +363,7 @@ def _abstract_leaf(leaf: Any) -> Any:
     if _is_key(leaf) or isinstance(leaf, (jax.Array, jax.ShapeDtypeStruct)):
         data = jax.eval_shape(jax.random.key_data, leaf) if _is_key(leaf) else leaf
         sharding = getattr(leaf, "sharding", None) or jax.sharding.SingleDeviceSharding(
-            jax.devices()[0]
+            jax.local_devices()[0]
         )
         return jax.ShapeDtypeStruct(data.shape, data.dtype, sharding=sharding)
     return np.asarray(leaf)
@@ -379,6 +384,8 @@ def _from_stored(array: Any, template_leaf: Any, entry: dict[str, Any]) -> Any:
 
 
 def _sha256(array: Any) -> str:
+    if isinstance(array, jax.Array) and not array.is_fully_addressable:
+        array = multihost_utils.process_allgather(array, tiled=True)  # all processes call this
     return hashlib.sha256(np.ascontiguousarray(np.asarray(array)).tobytes()).hexdigest()
 
 
