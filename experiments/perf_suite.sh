@@ -11,9 +11,10 @@
 #           --xla_gpu_deterministic_ops, sharing one persistent compilation cache per flag
 #           setting (so the second deterministic run also measures a cache hit);
 # coevolve  a paper-scale co-evolution (population 100, 300 generations, default setting),
-#           stopped by SIGTERM once this script has run $STOP_AT seconds (default 540; it
+#           stopped by SIGTERM once this script has run $STOP_AT seconds (default 500; it
 #           checkpoints; resume with RESUME=path/to/run.tgz), packed into OUT_DIR/coevolve.tgz;
-#           its history.csv is copied to OUT_DIR;
+#           its history.csv is copied to OUT_DIR. After the SIGTERM the run writes its
+#           checkpoint and results (up to 60 s more), so give the whole call STOP_AT + 90 s;
 # seeds     the same for `coevolve --seeds 32` (32 x 100 robots), packed into seeds32.tgz.
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
@@ -40,7 +41,7 @@ timed_run() {  # name, then coevolve flags of a new run: 300 generations until $
     mkdir -p "$run" && tar xzf "$RESUME" -C "$run"
     args=(--resume "$run")
   fi
-  local limit=$(( ${STOP_AT:-540} - SECONDS ))
+  local limit=$(( ${STOP_AT:-500} - SECONDS ))
   echo "== coevolve ${args[*]} --generations 300 for at most $limit s"
   timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py "${args[@]}" \
     --generations 300 --no-render --no-progress

@@ -273,9 +273,15 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         history = results.read_history(out_dir, before_generation=start) if primary else []
         log(f"resuming {out_dir} at generation {start} of {config.ga.generations}")
     else:
+        error = None
         if primary:
-            results.create_run_folder(out_dir, config.to_dict())
-        _sync_processes("run folder created")
+            try:
+                results.create_run_folder(out_dir, config.to_dict())
+            except (FileExistsError, PermissionError) as caught:
+                error = caught
+        if _any_process(error is not None):  # also waits for the folder
+            raise error or FileExistsError(f"process 0 could not create the run folder "
+                                           f"{out_dir}; see its message")
         checkpointer = Checkpointer(out_dir, metadata)
         start, state, history = 0, template, []
 
@@ -320,13 +326,6 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         from pinojax import show
         show.show(out_dir, log=log)  # skips the video (one logged line) where OpenGL is missing
     return out_dir
-
-
-def _sync_processes(name: str) -> None:
-    """Wait until every process of a multi-process run has got here."""
-    if jax.process_count() > 1:
-        from jax.experimental import multihost_utils
-        multihost_utils.sync_global_devices(name)
 
 
 def _progress_bar(enabled, start, total):
