@@ -13,6 +13,7 @@ persistent compilation cache is on, so a second call with the same DIR measures 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -28,15 +29,11 @@ def main(argv=None) -> int:
     parser.add_argument("--json", default=None, help="also write the result to this JSON file")
     args = parser.parse_args(argv)
 
-    import dataclasses
-
     import jax
 
+    from pinojax import cli, runner
     if args.cache:
-        os.environ["JAX_COMPILATION_CACHE_DIR"] = args.cache
-        from pinojax.cli import enable_compile_cache
-        enable_compile_cache()
-    from pinojax import runner
+        cli.enable_compile_cache(args.cache)  # before anything is compiled
     from pinojax.io.results import versions
 
     if args.preset not in runner.PRESETS:

@@ -87,12 +87,15 @@ def coevolve_parser() -> argparse.ArgumentParser:
 DEFAULT_COMPILE_CACHE = Path("~/.cache/pinojax/xla")
 
 
-def enable_compile_cache() -> None:
+def enable_compile_cache(folder: str | None = None) -> None:
     """Turn on JAX's persistent compilation cache, so that a resume or another run of the same
-    setting loads the compiled generation step from disk instead of compiling it again."""
+    setting loads the compiled generation step from disk instead of compiling it again.
+
+    The cache lives in `folder`, else $JAX_COMPILATION_CACHE_DIR, else DEFAULT_COMPILE_CACHE.
+    """
     import jax
 
-    folder = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(
+    folder = folder or os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(
         DEFAULT_COMPILE_CACHE.expanduser())
     jax.config.update("jax_compilation_cache_dir", folder)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)

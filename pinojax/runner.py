@@ -18,6 +18,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from pinojax import evolve, objectives
@@ -197,7 +198,6 @@ def _any_process(flag: bool) -> bool:
     """True on every process if `flag` is true on any (a stop request reaches them all)."""
     if jax.process_count() == 1:
         return flag
-    from jax.experimental import multihost_utils
     return bool(np.any(multihost_utils.process_allgather(np.array(flag))))
 
 
@@ -236,7 +236,8 @@ class CompileTime(NamedTuple):
 @functools.lru_cache(maxsize=8)
 def compiled_step(sim: SimConfig, robot: str, objective: str, population_size: int,
                   seeds: int, num_elites: int, genome_size: int, devices: int = 1):
-    """The compiled (seeds-vmapped, optionally sharded) generation step and its CompileTime."""
+    """The compiled generation step of `seeds` runs (`evolve.seeds_generation_step`, optionally
+    sharded over `devices`) and its CompileTime."""
     problem = problem_for(sim, robot)
     sharding = state_sharding(devices)
     # Metrics come back replicated, so that every process can read them.
