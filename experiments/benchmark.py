@@ -205,6 +205,9 @@ def random_params(key: jax.Array, population_size: int) -> cpg_walker.CPGWalkerP
         "roll_amplitude_rad": ((), 0.0, 0.1),
         "roll_frequency_hz": ((), 0.5, 2.0),
         "roll_phase_rad": ((), 0.0, 2 * math.pi),
+        "neutral_hip_pitch_rad": ((), -0.1, 0.1),
+        "neutral_knee_rad": ((), 0.0, 0.3),
+        "ramp_s": ((), 0.3, 2.0),
     }
     keys = jax.random.split(key, len(ranges))
     return cpg_walker.CPGWalkerParams(**{

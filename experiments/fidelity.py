@@ -99,7 +99,7 @@ def native_distances(genes: np.ndarray, sim: SimConfig, robot: str, tolerance: f
     for g in genes:
         _, metrics = show.replay_genome(g, sim, robot=robot, until_stopped=True,
                                         tolerance=tolerance)
-        summary = replay.native_summary(metrics)
+        summary = replay.native_summary(metrics, sim)
         for key, values in out.items():
             values.append(summary[key])
     return {**{k: np.asarray(v) for k, v in out.items()}, "wall_s": time.perf_counter() - t0}

@@ -16,12 +16,18 @@
 #           its history.csv is copied to OUT_DIR. After the SIGTERM the run writes its
 #           checkpoint and results (up to 60 s more), so give the whole call STOP_AT + 90 s;
 # seeds     the same for `coevolve --seeds 32` (32 x 100 robots), packed into seeds32.tgz.
+# walkers   the walking check: `coevolve --pop 100 --seeds 8`, the default setting and objective
+#           (walk), packed into walkers.tgz (RESUME as for coevolve);
+# eq10      the same run under the paper's eq. 10 (`--objective distance`), into eq10.tgz
+#           (resume with RESUME_EQ10).
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
 mkdir -p "$out"
 py=${PYTHON:-python3}
 export PYTHONUNBUFFERED=1
+# A warm machine keeps compiled programs between calls (a resume then skips the compile).
+export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-/tmp/pinojax_xla}
 
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv 2>/dev/null
 echo "host: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
@@ -83,6 +89,8 @@ for part in "$@"; do
       ;;
     coevolve) timed_run coevolve --pop 100 ;;
     seeds) timed_run seeds32 --pop 100 --seeds 32 ;;
+    walkers) timed_run walkers --pop 100 --seeds 8 ;;
+    eq10) RESUME=${RESUME_EQ10:-} timed_run eq10 --pop 100 --seeds 8 --objective distance ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done

@@ -32,7 +32,7 @@ _RUN_FLAGS = {
     "--control-every": ("sim", "control_every", int, "physics steps per controller update"),
     "--solver-iterations": ("sim", "solver_iterations", int, "constraint solver iterations"),
     "--ls-iterations": ("sim", "line_search_iterations", int, "solver line-search iterations"),
-    "--objective": (None, "objective", str, "distance (eq. 10), forward, efficiency, stability, pino"),
+    "--objective": (None, "objective", str, "walk (default: eq. 10 while upright), distance (eq. 10), forward, efficiency, stability, pino"),
     "--seed": (None, "seed", int, "random seed of the run"),
     "--seeds": (None, "seeds", int, "independent evolutions run together (seed, seed+1, ...)"),
     "--checkpoint-every": (None, "checkpoint_every", int, "generations between checkpoints"),
@@ -189,6 +189,10 @@ def _print_summary(folder: Path) -> None:
     print(f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); {lengths}; "
           f"walked {ep['distance_m']:.3f} m in {ep['time_alive_s']:.2f} s"
           f"{' then fell' if ep['fell'] else ''}")
+    if "walks" in ep:
+        print(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: {ep['steps']} "
+              f"alternating steps, mean forward speed {ep['speed_m_s']:.3f} m/s, upper body "
+              f"tilted {ep['tilt_max_deg']:.1f} deg at most")
     print(f"results in {folder}")
 
 

@@ -29,22 +29,25 @@ LAYOUT = GenomeLayout((
             "w_ij among Hf, He, Kf, Ke of one leg (off-diagonal, row-major), both legs"),
     Segment("inter_leg_weights", 4, 0.0, 3.0, "-",
             "w between the same neuron of the two legs (Hf, He, Kf, Ke)"),
-    Segment("time_constant_s", 1, 0.02, 0.5, "s", "T, inner-state time constant (eq. 3)"),
-    Segment("adaptation_time_constant_s", 1, 0.05, 1.0, "s", "T', adaptation time constant (eq. 4)"),
-    Segment("beta", 1, 0.0, 5.0, "-", "self-inhibition strength (eq. 3)"),
-    Segment("tonic_input", 1, 0.0, 3.0, "-", "U0, constant input (eq. 3)"),
-    Segment("slope", 1, 1.0, 20.0, "-", "tau, sigmoid slope (eq. 5)"),
-    Segment("hip_gain_rad", 1, 0.0, 1.5, "rad", "p_k of eq. 6 for the hip pitch"),
-    Segment("knee_gain_rad", 1, 0.0, 1.5, "rad", "p_k of eq. 6 for the knee"),
-    Segment("angle_feedback", 4, -2.0, 2.0, "1/rad", "joint-angle feedback gain per neuron type"),
+    Segment("time_constant_s", 1, 0.03, 0.1, "s", "T, inner-state time constant (eq. 3)"),
+    Segment("adaptation_ratio", 1, 2.0, 6.0, "-",
+            "T'/T, adaptation time constant (eq. 4) over T"),
+    Segment("beta", 1, 2.5, 5.0, "-", "self-inhibition strength (eq. 3)"),
+    Segment("tonic_input", 1, 1.0, 3.0, "-", "U0, constant input (eq. 3)"),
+    Segment("slope", 1, 2.0, 10.0, "-", "tau, sigmoid slope (eq. 5)"),
+    Segment("hip_gain_rad", 1, 0.0, 0.6, "rad", "p_k of eq. 6 for the hip pitch"),
+    Segment("knee_gain_rad", 1, 0.0, 0.6, "rad", "p_k of eq. 6 for the knee"),
+    Segment("angle_feedback", 4, -1.0, 1.0, "1/rad", "joint-angle feedback gain per neuron type"),
     Segment("force_feedback", 4, -2.0, 2.0, "-", "foot-force feedback gain per neuron type"),
-    Segment("roll_amplitude_rad", 1, 0.0, 0.3, "rad", "sway oscillator amplitude (joints 1, 5, 6, 10)"),
-    Segment("roll_frequency_hz", 1, 0.2, 3.0, "Hz", "sway oscillator frequency"),
+    Segment("roll_amplitude_rad", 1, 0.0, 0.2, "rad", "sway oscillator amplitude (joints 1, 5, 6, 10)"),
+    Segment("roll_frequency_hz", 1, 0.5, 3.0, "Hz", "sway oscillator frequency"),
     Segment("roll_phase_rad", 1, -math.pi, math.pi, "rad", "sway oscillator phase"),
-    Segment("initial_hip_pitch_rad", 2, -0.5, 0.5, "rad", "initial hip pitch, left and right"),
-    Segment("initial_knee_rad", 2, 0.0, 0.8, "rad", "initial knee angle, left and right"),
-    Segment("initial_vx_m_s", 1, 0.0, 1.0, "m/s", "initial forward velocity v_x"),
-    Segment("initial_vy_m_s", 1, -0.3, 0.3, "m/s", "initial lateral velocity v_y"),
+    Segment("ramp_s", 1, 0.3, 2.0, "s", "fade-in time of the oscillation from the initial posture"),
+    Segment("initial_knee_rad", 1, 0.0, 0.4, "rad", "initial (and neutral) knee angle, both legs"),
+    Segment("initial_hip_ahead_m", 1, -0.01, 0.025, "m",
+            "initial (and neutral) posture: hips this far ahead of the ankles (sets the hip pitch)"),
+    Segment("initial_vx_m_s", 1, 0.0, 0.15, "m/s", "initial forward velocity v_x"),
+    Segment("initial_vy_m_s", 1, -0.05, 0.05, "m/s", "initial lateral velocity v_y"),
 ))
 
 _OFF_DIAGONAL = np.array([(i, j) for i in range(4) for j in range(4) if i != j])
@@ -60,6 +63,20 @@ class Phenotype:
     initial: rollout.InitialState
 
 
+def hip_pitch_for(hip_ahead_m, thigh_m, shank_m, knee_rad):
+    """Hip pitch [rad] that puts the hip `hip_ahead_m` ahead of the ankle (horizontally) for a
+    knee bent by `knee_rad`, with the foot flat and the pelvis level.
+
+    The ankle lies thigh sin(h) + shank sin(h + k) behind the hip (a positive pitch swings the
+    leg back), which is R sin(h + phi) with R, phi from the knee angle; solved in closed form.
+    The upper body stands on the hips, so this places the centre of mass over the foot.
+    """
+    a = thigh_m + shank_m * jnp.cos(knee_rad)
+    b = shank_m * jnp.sin(knee_rad)
+    reach = jnp.sqrt(a**2 + b**2)
+    return jnp.arcsin(jnp.clip(hip_ahead_m / reach, -1.0, 1.0)) - jnp.arctan2(b, a)
+
+
 def decode(genes: jax.Array, spec: biped10.Biped10Spec = biped10.DEFAULT_SPEC) -> Phenotype:
     """The phenotype of one genome (G,)."""
     v = {k: (x[0] if x.shape[-1] == 1 else x) for k, x in LAYOUT.decode(genes).items()}
@@ -70,14 +87,18 @@ def decode(genes: jax.Array, spec: biped10.Biped10Spec = biped10.DEFAULT_SPEC) -
     controller = cpg_walker.CPGWalkerParams(
         intra_leg_weights=intra, inter_leg_weights=v["inter_leg_weights"],
         time_constant_s=v["time_constant_s"],
-        adaptation_time_constant_s=v["adaptation_time_constant_s"], beta=v["beta"],
+        adaptation_time_constant_s=v["adaptation_ratio"] * v["time_constant_s"], beta=v["beta"],
         tonic_input=v["tonic_input"], slope=v["slope"], hip_gain_rad=v["hip_gain_rad"],
         knee_gain_rad=v["knee_gain_rad"], angle_feedback=v["angle_feedback"],
         force_feedback=v["force_feedback"], roll_amplitude_rad=v["roll_amplitude_rad"],
-        roll_frequency_hz=v["roll_frequency_hz"], roll_phase_rad=v["roll_phase_rad"])
-    hip, knee = v["initial_hip_pitch_rad"], v["initial_knee_rad"]
-    zero = jnp.zeros_like(hip)
-    joints = cpg_walker.foot_parallel_targets(zero, hip, knee).reshape(-1)
+        roll_frequency_hz=v["roll_frequency_hz"], roll_phase_rad=v["roll_phase_rad"],
+        neutral_hip_pitch_rad=hip_pitch_for(v["initial_hip_ahead_m"], thigh, shank,
+                                            v["initial_knee_rad"]),
+        neutral_knee_rad=v["initial_knee_rad"],
+        ramp_s=v["ramp_s"])
+    # Both legs start in the same posture, so both soles rest flat on the floor.
+    hip, knee = controller.neutral_hip_pitch_rad, controller.neutral_knee_rad
+    joints = jnp.tile(cpg_walker.foot_parallel_targets(jnp.zeros_like(hip), hip, knee), 2)
     velocity = jnp.stack([v["initial_vx_m_s"], v["initial_vy_m_s"]])
     return Phenotype(lengths_m=lengths, controller=controller,
                      initial=rollout.InitialState(joint_angles_rad=joints,

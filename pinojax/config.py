@@ -44,6 +44,20 @@ class SimConfig:
     where round-off would decide whether it is active."""
     max_speed: float = 1000.0
     """Any joint or root velocity above this (rad/s or m/s), or a NaN, marks a diverged robot."""
+    upright_tilt_deg: float = 30.0
+    """The robot is upright while its upper body is within this angle of vertical [deg] (and
+    its centre of mass high enough, below); the `walk` objective stops counting after that."""
+    upright_height_fraction: float = 0.75
+    """... and while its centre of mass is at least this fraction of its starting height."""
+    step_clearance_m: float = 0.005
+    """A foot must rise this far off the floor between two touchdowns for a step to count [m]."""
+    touchdown_height_m: float = 0.001
+    """A foot whose lowest point is this close to the floor has touched down [m]."""
+    walk_min_steps: int = 4
+    """Alternating steps an episode needs to count as a walk (with the conditions of
+    `pinojax.gait.walks`)."""
+    walk_min_speed_m_s: float = 0.02
+    """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
 
     def __post_init__(self):
         if self.integrator not in INTEGRATORS:

@@ -16,7 +16,7 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from pinojax import objectives
+from pinojax import gait, objectives
 from pinojax.ga import GAParams, next_generation, sanitize_fitness
 
 
@@ -51,6 +51,7 @@ def generation_metrics(fitness: jax.Array, metrics, population: jax.Array, probl
     safe = jnp.where(finite, fitness, jnp.nan)
     best = jnp.argmax(sanitize_fitness(fitness))
     lengths = jax.vmap(problem.lengths)(population)
+    walking = gait.walks(metrics, problem.sim)
     out = {
         "fitness/best": fitness[best],
         "fitness/mean": jnp.nanmean(safe),
@@ -61,6 +62,10 @@ def generation_metrics(fitness: jax.Array, metrics, population: jax.Array, probl
         "episode/fell": jnp.sum(metrics.fell),
         "episode/stalled": jnp.sum(metrics.stalled),
         "episode/diverged": jnp.sum(metrics.diverged),
+        "episode/steps_best": metrics.steps[best],
+        "gait/walkers": jnp.sum(walking),
+        "gait/best_walks": walking[best],
+        "gait/walker_distance_best_m": jnp.max(jnp.where(walking, metrics.distance_m, 0.0)),
         "diversity/gene_std": jnp.mean(jnp.std(population, axis=0)),
     }
     for k, name in enumerate(problem.robot.length_names):
@@ -101,7 +106,7 @@ def next_state(state: EvolutionState, metrics, ga_params: GAParams, *, problem,
                objective: str, num_elites: int):
     """Score the evaluated `state.population` (its episode `metrics`), keep the best, breed the
     next population. Returns (state, metrics dict)."""
-    fitness = objectives.evaluate(objective, metrics)[:, 0]
+    fitness = objectives.evaluate(objective, metrics, problem.sim)[:, 0]
     log = generation_metrics(fitness, metrics, state.population, problem)
 
     ranked = sanitize_fitness(fitness)

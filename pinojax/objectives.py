@@ -1,4 +1,4 @@
-"""Objectives: episode metrics -> fitness, higher is better, by name.
+"""Objectives: episode metrics (and the simulation setting) -> fitness, higher is better.
 
 Every objective maps a diverged (quarantined) robot, and any NaN, to -inf, so that selection
 never picks it and it is counted rather than hidden.
@@ -11,39 +11,56 @@ from typing import Callable
 import jax
 import jax.numpy as jnp
 
+from pinojax.config import SimConfig
 from pinojax.rollout import EpisodeMetrics
 
 _STABILITY_FLOOR_RAD = 1e-3  # guards eq. 13 against a robot whose upper body never turns
 
 
-def distance(m: EpisodeMetrics) -> jax.Array:
+def distance(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Movability, eq. 10/11: horizontal distance of the centre of mass from its start [m]."""
     return m.distance_m
 
 
-def forward(m: EpisodeMetrics) -> jax.Array:
+def forward(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Distance walked along +x [m] (a variant of eq. 10 that does not reward walking back)."""
     return m.forward_m
 
 
-def efficiency(m: EpisodeMetrics) -> jax.Array:
+def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """The default: eq. 10 counted only while the robot is upright, and scaled by the square of
+    the share of the episode it stayed upright [m].
+
+    Forward (+x) displacement of the centre of mass until the last instant the robot was upright
+    (`pinojax.gait.is_upright`), times (time upright / episode length)^2. Under eq. 10 a robot
+    that falls scores the distance its centre of mass travels while falling, about its own
+    height (a median 0.55 m for a held posture), which no 5-s walk of this robot beats; here a
+    fall adds nothing, and the square makes a robot that runs and falls halfway score a quarter
+    of its distance, so that lasting the episode pays more than speed (with the plain share,
+    evolved robots ran at 0.19 m/s and fell after 3.5 s).
+    """
+    episode_s = sim.control_steps * sim.control_dt_s
+    return m.forward_upright_m * (m.time_upright_s / episode_s) ** 2
+
+
+def efficiency(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Eq. 12: 1 / (1 + integral of sum_i |tau_i| dt)."""
     return 1.0 / (1.0 + m.torque_integral_nms)
 
 
-def stability(m: EpisodeMetrics) -> jax.Array:
+def stability(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Eq. 13: 1 / integral of |upper-body angular velocity| dt (floored at 1e-3 rad)."""
     return 1.0 / jnp.maximum(m.angular_velocity_integral_rad, _STABILITY_FLOOR_RAD)
 
 
-def pino(m: EpisodeMetrics) -> jax.Array:
+def pino(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Eq. 2, the PINO walking score: 800 - 1000 h_foot - 5 P_max - 0.1 E - 0.8 neck + 5 t."""
     return (800.0 - 1000.0 * m.foot_lift_max_m - 5.0 * m.power_max_w - 0.1 * m.energy_j
             - 0.8 * m.tilt_max_deg + 5.0 * m.time_alive_s)
 
 
-REGISTRY: dict[str, Callable[[EpisodeMetrics], jax.Array]] = {
-    "distance": distance, "forward": forward, "efficiency": efficiency,
+REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
+    "walk": walk, "distance": distance, "forward": forward, "efficiency": efficiency,
     "stability": stability, "pino": pino,
 }
 
@@ -58,8 +75,8 @@ def check_names(names) -> tuple[str, ...]:
     return names
 
 
-def evaluate(names, metrics: EpisodeMetrics) -> jax.Array:
+def evaluate(names, metrics: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Fitness (..., K) for objectives `names`; diverged robots and NaN get -inf."""
-    values = jnp.stack([REGISTRY[n](metrics) for n in check_names(names)], axis=-1)
+    values = jnp.stack([REGISTRY[n](metrics, sim) for n in check_names(names)], axis=-1)
     bad = metrics.diverged[..., None] | ~jnp.isfinite(values)
     return jnp.where(bad, -jnp.inf, values)

@@ -15,11 +15,12 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from pinojax import gait
 from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import with_options
+from pinojax.rollout import trunk_pitch_roll, with_options
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
@@ -36,6 +37,9 @@ def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_
     data.qvel[layout.root_dof:layout.root_dof + 2] = np.asarray(root_velocity_m_s)
     mujoco.mj_forward(mj_model, data)
     return data
+
+
+_count_steps = jax.jit(gait.count_steps, static_argnames="sim")
 
 
 @functools.partial(jax.jit, static_argnames=("controller", "dt_s"))
@@ -89,7 +93,15 @@ def native_metrics_start(data: mujoco.MjData, layout: Layout) -> dict:
     com = data.subtree_com[layout.root_body].copy()
     return {"com_start_m": com, "com_end_m": com.copy(), "time_alive_s": 0.0, "fell": False,
             "stalled": False, "diverged": False, "alive": True,
-            "stall_anchor_m": com[:2].copy(), "stall_anchor_s": 0.0}
+            "stall_anchor_m": com[:2].copy(), "stall_anchor_s": 0.0,
+            "com_upright_m": com.copy(), "time_upright_s": 0.0, "upright": True,
+            "com_height_min_m": float(com[2]), "step_counter": gait.start_counter()}
+
+
+def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout):
+    """Height of each foot's lowest contact sphere above the floor (2,) [m]."""
+    bottom = data.geom_xpos[layout.foot_geoms, 2] - model.geom_size[layout.foot_geoms, 0]
+    return bottom.min(axis=1)
 
 
 def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjData,
@@ -110,6 +122,12 @@ def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjD
     stalled = time_s - anchor_s >= sim.stall_time_s
     alive = metrics["alive"]
     count = alive and not diverged
+    tilt = float(np.degrees(np.arccos(np.clip(data.xmat[layout.upper_body, 8], -1.0, 1.0))))
+    upright = metrics["upright"] and bool(gait.is_upright(
+        tilt, com[2], metrics["com_start_m"][2], sim))
+    counter = metrics["step_counter"]
+    if count:
+        counter = _count_steps(counter, native_foot_heights(model, data, layout), sim)
     return {
         "com_start_m": metrics["com_start_m"],
         "com_end_m": com if count else metrics["com_end_m"],
@@ -119,18 +137,50 @@ def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjD
         "diverged": metrics["diverged"] or (alive and diverged),
         "alive": alive and not fell and not stalled and not diverged,
         "stall_anchor_m": anchor, "stall_anchor_s": anchor_s,
+        "upright": upright,
+        "com_upright_m": com if count and upright else metrics["com_upright_m"],
+        "time_upright_s": time_s if count and upright else metrics["time_upright_s"],
+        "com_height_min_m": min(metrics["com_height_min_m"], float(com[2])) if count
+        else metrics["com_height_min_m"],
+        "step_counter": counter,
     }
 
 
-def native_summary(metrics: dict) -> dict:
-    """JSON-ready episode summary: distance_m (eq. 10), forward_m, time_alive_s, flags."""
+def native_summary(metrics: dict, sim: SimConfig) -> dict:
+    """JSON-ready episode summary: distance_m (eq. 10), forward_m, time_alive_s, flags, the
+    gait measures (steps, speed_m_s, walks) and the com positions."""
     start, end = np.asarray(metrics["com_start_m"]), np.asarray(metrics["com_end_m"])
-    return {"distance_m": float(np.linalg.norm(end[:2] - start[:2])),
-            "forward_m": float(end[0] - start[0]),
-            "time_alive_s": float(metrics["time_alive_s"]),
-            "fell": bool(metrics["fell"]), "stalled": bool(metrics["stalled"]),
-            "diverged": bool(metrics["diverged"]),
-            "com_start_m": start.tolist(), "com_end_m": end.tolist()}
+    summary = {"distance_m": float(np.linalg.norm(end[:2] - start[:2])),
+               "forward_m": float(end[0] - start[0]),
+               "time_alive_s": float(metrics["time_alive_s"]),
+               "fell": bool(metrics["fell"]), "stalled": bool(metrics["stalled"]),
+               "diverged": bool(metrics["diverged"]),
+               "steps": int(metrics["step_counter"].steps),
+               "time_upright_s": float(metrics["time_upright_s"]),
+               "com_height_min_m": float(metrics["com_height_min_m"]),
+               "com_start_m": start.tolist(), "com_end_m": end.tolist()}
+    summary["speed_m_s"] = summary["forward_m"] / max(summary["time_alive_s"], 1e-9)
+    summary["walks"] = bool(gait.walks(native_episode_metrics(metrics), sim))
+    return summary
+
+
+def native_episode_metrics(metrics: dict):
+    """The fields of `rollout.EpisodeMetrics` that `gait.walks` and the objectives read, from
+    the native metrics dict (the others are zero)."""
+    from pinojax.rollout import EpisodeMetrics
+
+    zero = np.zeros(())
+    return EpisodeMetrics(
+        com_start_m=np.asarray(metrics["com_start_m"]), com_end_m=np.asarray(metrics["com_end_m"]),
+        torque_integral_nms=zero, angular_velocity_integral_rad=zero, foot_lift_max_m=zero,
+        power_max_w=zero, energy_j=zero, tilt_max_deg=zero,
+        time_alive_s=np.asarray(metrics["time_alive_s"]),
+        com_upright_m=np.asarray(metrics["com_upright_m"]),
+        time_upright_s=np.asarray(metrics["time_upright_s"]),
+        com_height_min_m=np.asarray(metrics["com_height_min_m"]),
+        steps=np.asarray(metrics["step_counter"].steps),
+        fell=np.asarray(metrics["fell"]), stalled=np.asarray(metrics["stalled"]),
+        diverged=np.asarray(metrics["diverged"]))
 
 
 def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
@@ -155,10 +205,12 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     keys = ("time_s", "qpos", "joint_angles_rad", "foot_force_per_weight", "alive", "com_m")
     record = {k: [] for k in keys}
     for _ in range(steps):
+        pitch, roll = trunk_pitch_roll(data.xmat[layout.root_body].reshape(3, 3))
         obs = Observation(
             joint_angles_rad=jnp.asarray(data.qpos[layout.joint_qpos]),
             joint_velocities_rad_s=jnp.asarray(data.qvel[layout.joint_dof]),
             foot_force_per_weight=jnp.asarray(data.sensordata[layout.foot_sensor_adr] / weight),
+            trunk_pitch_rad=jnp.asarray(pitch), trunk_roll_rad=jnp.asarray(roll),
             time_s=jnp.asarray(data.time))
         state, torque = _policy(controller, params, state, obs, sim.control_dt_s, kp, kd,
                                 torque_limit)

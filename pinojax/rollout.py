@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
+from pinojax import gait
 from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
@@ -45,6 +46,10 @@ class EpisodeMetrics:
     energy_j: jax.Array             # integral of sum_i |tau_i qdot_i| dt [J]
     tilt_max_deg: jax.Array         # largest tilt of the upper body from vertical [deg]
     time_alive_s: jax.Array         # time until the robot stopped (or the episode length) [s]
+    com_upright_m: jax.Array        # (3,) centre of mass at the last instant it was upright
+    time_upright_s: jax.Array       # that instant [s] (see `pinojax.gait.is_upright`)
+    com_height_min_m: jax.Array     # lowest height of the centre of mass while alive [m]
+    steps: jax.Array                # int32: alternating steps (`pinojax.gait.count_steps`)
     fell: jax.Array                 # bool: a part other than the feet touched the floor
     stalled: jax.Array              # bool: stayed in place for the stall time
     diverged: jax.Array             # bool: NaN/Inf or exploding state, quarantined
@@ -58,6 +63,16 @@ class EpisodeMetrics:
     def forward_m(self) -> jax.Array:
         """Displacement of the centre of mass along +x [m]."""
         return self.com_end_m[..., 0] - self.com_start_m[..., 0]
+
+    @property
+    def forward_upright_m(self) -> jax.Array:
+        """Displacement of the centre of mass along +x until it was last upright [m]."""
+        return self.com_upright_m[..., 0] - self.com_start_m[..., 0]
+
+    @property
+    def speed_m_s(self) -> jax.Array:
+        """Mean forward speed of the centre of mass while alive [m/s]."""
+        return self.forward_m / jnp.maximum(self.time_alive_s, 1e-9)
 
 
 @jax.tree_util.register_dataclass
@@ -100,14 +115,30 @@ def initial_data(model: mjx.Model, layout: Layout, initial: InitialState,
     return mjx.forward(model, data.replace(qpos=qpos, qvel=qvel))
 
 
+def trunk_pitch_roll(xmat):
+    """(pitch, roll) [rad] of a body from its rotation matrix (..., 3, 3): the lean of its z
+    axis towards +x (forward) and towards -y (the robot's right)."""
+    z_axis = xmat[..., :, 2]
+    return (jnp.arctan2(z_axis[..., 0], z_axis[..., 2]),
+            jnp.arctan2(-z_axis[..., 1], z_axis[..., 2]))
+
+
 def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
     """What the controller sees in `data`."""
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
+    pitch, roll = trunk_pitch_roll(data.xmat[layout.root_body])
     return Observation(
         joint_angles_rad=data.qpos[layout.joint_qpos],
         joint_velocities_rad_s=data.qvel[layout.joint_dof],
         foot_force_per_weight=data.sensordata[layout.foot_sensor_adr] / weight,
+        trunk_pitch_rad=pitch, trunk_roll_rad=roll,
         time_s=data.time)
+
+
+def foot_heights(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array:
+    """Height of each foot's lowest contact sphere above the floor (2,) [m]."""
+    bottom = data.geom_xpos[layout.foot_geoms, 2] - model.geom_size[layout.foot_geoms, 0]
+    return jnp.min(bottom, axis=1)
 
 
 @jax.tree_util.register_dataclass
@@ -119,6 +150,8 @@ class _Carry:
     alive: jax.Array
     stall_anchor_m: jax.Array   # (2,) COM position the stall clock measures from
     stall_anchor_s: jax.Array   # time the COM was last that far from the anchor
+    upright: jax.Array          # bool: upright at every control step so far
+    step_counter: gait.StepCounter
     chunk: jax.Array
 
 
@@ -169,9 +202,12 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
     angular_speed = jnp.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6])
     z_axis_z = data.xmat[layout.upper_body, 2, 2]
     tilt = jnp.degrees(jnp.arccos(jnp.clip(z_axis_z, -1.0, 1.0)))
-    foot_bottom = (data.geom_xpos[layout.foot_geoms, 2]
-                   - model.geom_size[layout.foot_geoms, 0])  # (2, S)
-    foot_lift = jnp.max(jnp.min(foot_bottom, axis=1))
+    feet = foot_heights(model, data, layout)
+    foot_lift = jnp.max(feet)
+    upright = carry.upright & gait.is_upright(tilt, com[2], metrics.com_start_m[2], sim)
+    step_counter = jax.tree_util.tree_map(
+        lambda new, old: jnp.where(count, new, old),
+        gait.count_steps(carry.step_counter, feet, sim), carry.step_counter)
 
     def keep(new, old):
         return jnp.where(count, new, old)
@@ -190,13 +226,19 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
         energy_j=keep(metrics.energy_j + energy, metrics.energy_j),
         tilt_max_deg=keep(jnp.maximum(metrics.tilt_max_deg, tilt), metrics.tilt_max_deg),
         time_alive_s=keep(data.time, metrics.time_alive_s),
+        com_upright_m=jnp.where(count & upright, com, metrics.com_upright_m),
+        time_upright_s=jnp.where(count & upright, data.time, metrics.time_upright_s),
+        com_height_min_m=keep(jnp.minimum(metrics.com_height_min_m, com[2]),
+                              metrics.com_height_min_m),
+        steps=step_counter.steps,
         fell=metrics.fell | (count & fell),
         stalled=metrics.stalled | (count & ~fell & stalled),
         diverged=metrics.diverged | (carry.alive & diverged),
     )
     alive = carry.alive & ~fell & ~stalled & ~diverged
     return _Carry(data=data, controller_state=controller_state, metrics=metrics, alive=alive,
-                  stall_anchor_m=anchor, stall_anchor_s=anchor_s, chunk=carry.chunk)
+                  stall_anchor_m=anchor, stall_anchor_s=anchor_s, upright=upright,
+                  step_counter=step_counter, chunk=carry.chunk)
 
 
 def _start(model, layout, sim, controller, params, initial) -> _Carry:
@@ -206,10 +248,12 @@ def _start(model, layout, sim, controller, params, initial) -> _Carry:
     metrics = EpisodeMetrics(
         com_start_m=com, com_end_m=com, torque_integral_nms=zero,
         angular_velocity_integral_rad=zero, foot_lift_max_m=zero, power_max_w=zero,
-        energy_j=zero, tilt_max_deg=zero, time_alive_s=zero, fell=jnp.array(False),
-        stalled=jnp.array(False), diverged=jnp.array(False))
+        energy_j=zero, tilt_max_deg=zero, time_alive_s=zero, com_upright_m=com,
+        time_upright_s=zero, com_height_min_m=com[2], steps=jnp.array(0, jnp.int32),
+        fell=jnp.array(False), stalled=jnp.array(False), diverged=jnp.array(False))
     return _Carry(data=data, controller_state=controller.init(params), metrics=metrics,
                   alive=jnp.array(True), stall_anchor_m=com[:2], stall_anchor_s=zero,
+                  upright=jnp.array(True), step_counter=gait.start_counter(),
                   chunk=jnp.array(0, jnp.int32))
 
 
@@ -286,6 +330,7 @@ def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Con
         return carry, {"time_s": carry.data.time, "qpos": carry.data.qpos,
                        "joint_angles_rad": obs.joint_angles_rad,
                        "foot_force_per_weight": obs.foot_force_per_weight,
+                       "com_m": carry.data.subtree_com[layout.root_body],
                        "alive": carry.alive}
 
     carry, record = jax.lax.scan(body, _start(model, layout, sim, controller, params, initial),

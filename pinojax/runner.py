@@ -74,8 +74,9 @@ class RunConfig:
     ga: GAConfig = GAConfig()
     sim: SimConfig = SimConfig()
     robot: str = "biped10"
-    objective: str = "distance"
-    """Fitness: distance (eq. 10), forward, efficiency, stability or pino."""
+    objective: str = "walk"
+    """Fitness: walk (eq. 10 while upright, the default), distance (eq. 10), forward,
+    efficiency, stability or pino."""
     seed: int = 0
     seeds: int = 1
     """Independent evolutions run together (vmapped), seeds seed .. seed+seeds-1."""

@@ -49,7 +49,7 @@ FILMSTRIP_FRAMES = 8
 CONTACT_FORCE_PER_WEIGHT = 0.05
 """A foot whose normal force exceeds this fraction of the robot's weight touches the ground."""
 TRACK_BODY = "pelvis"
-COMPARED = ("distance_m", "time_alive_s", "fell", "stalled", "diverged")
+COMPARED = ("distance_m", "time_alive_s", "fell", "stalled", "diverged", "steps", "walks")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -65,16 +65,22 @@ class Run:
     foot_force_per_weight (T, 2), alive (T,), recorded every control step."""
     mj_model: mujoco.MjModel
     """Compiled from best/robot.xml."""
+    best_dir: Path
+    """The folder of genome.json, robot.xml and trajectory.npz (`folder`/best by default)."""
 
 
-def load_run(run_dir) -> Run:
-    """Load a run folder; a one-line `CheckpointError` (a ValueError) if it is not a finished run."""
+def load_run(run_dir, best_dir: str = "best") -> Run:
+    """Load a run folder; a one-line `CheckpointError` (a ValueError) if it is not a finished run.
+
+    `best_dir` is the folder of the robot to show, relative to the run folder: best (the best of
+    the run) or, in a run of several seeds, seeds/seed-<k>.
+    """
     folder = Path(run_dir)
     if not folder.is_dir():
         raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
     config = runner.load_config(folder)
-    best = results.load_best(folder)
-    path = folder / "best" / "trajectory.npz"
+    best = results.load_best(folder, best_dir)
+    path = folder / best_dir / "trajectory.npz"
     if not path.is_file():
         raise CheckpointError(f"{folder} has no best/trajectory.npz; has the run finished?")
     try:
@@ -86,7 +92,7 @@ def load_run(run_dir) -> Run:
                "alive"} - set(trajectory)
     if missing:
         raise CheckpointError(f"{path} lacks {', '.join(sorted(missing))}")
-    xml = folder / "best" / "robot.xml"
+    xml = folder / best_dir / "robot.xml"
     if not xml.is_file():
         raise CheckpointError(f"{folder} has no best/robot.xml")
     try:
@@ -97,7 +103,7 @@ def load_run(run_dir) -> Run:
         raise CheckpointError(f"{path} holds qpos of shape {trajectory['qpos'].shape}, "
                               f"not (T, {mj_model.nq}) for {xml.name}")
     return Run(folder=folder, config=config, best=best, trajectory=trajectory,
-               mj_model=mj_model)
+               mj_model=mj_model, best_dir=folder / best_dir)
 
 
 # --------------------------------------------------------------------------------------------
@@ -223,8 +229,8 @@ def native_replay(run: Run):
 
 def _report(run: Run) -> dict:
     record, metrics = native_replay(run)
-    native = replay.native_summary(metrics)
-    mjx = {k: run.best["episode"][k] for k in COMPARED}
+    native = replay.native_summary(metrics, run.config.sim)
+    mjx = {k: run.best["episode"].get(k) for k in COMPARED}
     # Where both engines recorded the same steps: how far apart the pelvis got
     recorded = run.trajectory
     walked = stop_index(recorded["alive"]) + 1
@@ -266,7 +272,7 @@ def replay_report(run_dir, *, write: bool = True) -> dict:
 
 
 def _write_report(run: Run, report: dict) -> Path:
-    path = run.folder / "best" / "replay.json"
+    path = run.best_dir / "replay.json"
     path.write_text(json.dumps(report, indent=2))
     return path
 
@@ -285,6 +291,12 @@ def format_report(report: dict) -> str:
         difference = f"{native - mjx:.1e}" if isinstance(mjx, float) else ""
         lines.append(f"  {key:14}{cell(mjx):>10}{cell(native):>10}{difference:>12}")
     d = report["difference"]
+    for engine in ("mjx", "native"):
+        e = report[engine]
+        if e.get("walks") is not None:
+            lines.append(f"  {engine}: the best robot {'WALKS' if e['walks'] else 'does not walk'}"
+                         f" ({e['steps']} alternating steps, {e['distance_m']:.3f} m in "
+                         f"{e['time_alive_s']:.2f} s)")
     lines.append(f"  pelvis gap: {d['max_pelvis_gap_walked_m']:.2e} m at most while walking, "
                  f"{d['max_pelvis_gap_episode_m']:.2e} m over the episode; "
                  f"{'same ending' if d['same_ending'] else 'DIFFERENT ending'}")

@@ -38,8 +38,9 @@ def biped():
                         torque_limit=BIPED10.spec.torque_limit_nm))
 
 
-def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1):
-    """A hand-set oscillating controller (hip=knee=roll=0 holds the legs straight)."""
+def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1, ramp_s=1e-3):
+    """A hand-set oscillating controller (hip=knee=roll=0 holds the legs straight) about the
+    straight posture; `ramp_s` short, so the oscillation starts at once."""
     f = lambda x: jnp.asarray(x, jnp.float64)  # noqa: E731
     inhibit = np.array([[0, 2.5, 0, 0], [2.5, 0, 0, 0], [0, 0, 0, 2.5], [0, 0, 2.5, 0]])
     return cpg_walker.CPGWalkerParams(
@@ -47,7 +48,8 @@ def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1):
         time_constant_s=f(0.1), adaptation_time_constant_s=f(0.2), beta=f(2.5),
         tonic_input=f(1.0), slope=f(5.0), hip_gain_rad=f(hip), knee_gain_rad=f(knee),
         angle_feedback=f(np.full(4, feedback)), force_feedback=f(np.full(4, 2 * feedback)),
-        roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0))
+        roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0),
+        neutral_hip_pitch_rad=f(0.0), neutral_knee_rad=f(0.0), ramp_s=f(ramp_s))
 
 
 #: 1 ms Euler; stalls never end an episode, so standing robots run to the end. The solver runs

@@ -73,7 +73,7 @@ def test_pushed_robot_is_flagged_fallen(batch_metrics):
 
 def test_nan_genome_is_quarantined(batch_metrics):
     assert bool(batch_metrics.diverged[2])
-    fitness = objectives.evaluate(["distance", "efficiency"], batch_metrics)
+    fitness = objectives.evaluate(["distance", "efficiency", "walk"], batch_metrics, PHYSICS_SIM)
     assert np.all(np.isneginf(np.asarray(fitness[2])))
     assert np.all(np.isfinite(np.asarray(fitness)[[0, 1, 3]]))
     # Its neighbours in the batch are untouched by the NaN.

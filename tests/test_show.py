@@ -128,7 +128,7 @@ def test_native_metrics_follow_the_rollout_rules_for_walking_falling_and_stallin
     for genes in genomes:
         record, metrics = long_trajectory(jnp.asarray(genes))
         native_record, native = show.replay_genome(genes, TINY.sim, steps=400)
-        native = show.replay.native_summary(native)
+        native = show.replay.native_summary(native, TINY.sim)
         mjx = {"distance_m": float(metrics.distance_m), "fell": bool(metrics.fell),
                "stalled": bool(metrics.stalled), "diverged": bool(metrics.diverged),
                "time_alive_s": float(metrics.time_alive_s)}

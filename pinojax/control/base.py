@@ -16,6 +16,8 @@ class Observation:
     joint_angles_rad: jax.Array       # (J,)
     joint_velocities_rad_s: jax.Array  # (J,)
     foot_force_per_weight: jax.Array  # (2,) normal force on each foot / robot weight
+    trunk_pitch_rad: jax.Array        # () forward lean of the root body (an IMU's pitch)
+    trunk_roll_rad: jax.Array         # () lean of the root body to the robot's right
     time_s: jax.Array                 # () time since the episode began
 
 

@@ -3,12 +3,20 @@
 Wiring (joints numbered as in `pinojax.robots.biped10`):
 - Eight Matsuoka neurons, four per leg, ordered [Hf, He, Kf, Ke] for the left leg then the
   right: hip flexor/extensor, knee flexor/extensor.
-- Eq. 6: hip pitch target = -p_hip (y_Hf - y_He) (flexion swings the leg forward, which is a
-  negative pitch here); knee target = p_knee (y_Kf - y_Ke), clipped to the knee's 0..pi/2, so a
-  knee whose extensor wins stays straight.
+- Eq. 6 about a neutral posture: hip pitch target = hip_0 - p_hip (y_Hf - y_He) (flexion swings
+  the leg forward, which is a negative pitch here); knee target = knee_0 + p_knee (y_Kf - y_Ke),
+  clipped to the knee's 0..pi/2. The neutral posture (hip_0, knee_0) is the genome's initial
+  posture; the paper's eq. 6 is the case hip_0 = knee_0 = 0.
 - Roll joints 1, 5, 6, 10 follow one shared sine oscillator (frontal sway): both hip rolls get
   A sin(2 pi f t + phi), both ankle rolls the opposite, so the feet stay level.
-- Ankle pitch keeps the foot plate parallel to the ground: -(hip pitch + knee) of the targets.
+- Start-up: the oscillation (pitch and roll) is faded in linearly over `ramp_s` seconds, so the
+  first target is the initial posture and the controller does not kick the robot at t = 0
+  (without it the first target differed from the initial posture by a median 0.66 rad).
+- Feet parallel to the ground (the paper's rule): ankle pitch = -(hip pitch + knee) and ankle
+  roll = -hip roll keep a foot parallel to the pelvis. A foot in the air is levelled in the world
+  frame instead, by also subtracting the measured pelvis pitch and roll (an IMU); the blend is
+  linear in the foot's load, full levelling when unloaded and none from half the body weight up,
+  so that a loaded foot keeps pushing the body back upright through its ankle.
 - Feedback (FB_k in eq. 3): each neuron gets its joint's measured angle [rad] times a gain, and
   its leg's foot normal force divided by the robot's weight times another gain. Gains are per
   neuron type (Hf, He, Kf, Ke), shared by both legs.
@@ -30,6 +38,9 @@ from pinojax.control.base import Controller, Observation
 NEURONS_PER_LEG = 4
 #: Neurons whose joint is the hip pitch (True) or the knee (False), in [Hf, He, Kf, Ke] order.
 _IS_HIP = np.array([True, True, False, False])  # numpy: importing must not start JAX
+#: Foot load (fraction of the robot's weight) from which a foot is no longer levelled in the
+#: world frame.
+STANCE_LOAD = 0.5
 
 
 @jax.tree_util.register_dataclass
@@ -51,6 +62,9 @@ class CPGWalkerParams:
     roll_amplitude_rad: jax.Array
     roll_frequency_hz: jax.Array
     roll_phase_rad: jax.Array
+    neutral_hip_pitch_rad: jax.Array  # hip_0, both legs
+    neutral_knee_rad: jax.Array       # knee_0, both legs
+    ramp_s: jax.Array                 # fade-in time of the oscillation [s]
 
     def network(self) -> matsuoka.MatsuokaParams:
         """The 8-neuron Matsuoka parameters implied by the symmetric weights."""
@@ -70,33 +84,39 @@ def init(params: CPGWalkerParams) -> matsuoka.MatsuokaState:
     return matsuoka.init(bias)
 
 
-def foot_parallel_targets(hip_roll, hip_pitch, knee):
-    """Joint targets (..., 5) of one leg with the ankle keeping the foot level."""
-    return jnp.stack([hip_roll, hip_pitch, knee, -(hip_pitch + knee), -hip_roll], axis=-1)
+def foot_parallel_targets(hip_roll, hip_pitch, knee, pelvis_roll=0.0, pelvis_pitch=0.0):
+    """Joint targets (..., 5) of one leg whose foot is parallel to the ground when the pelvis
+    has the given roll and pitch [rad] (zero: parallel to the pelvis)."""
+    return jnp.stack([hip_roll, hip_pitch, knee, -(hip_pitch + knee) - pelvis_pitch,
+                      -hip_roll - pelvis_roll], axis=-1)
 
 
 def step(params: CPGWalkerParams, state: matsuoka.MatsuokaState, obs: Observation,
          dt_s: float, joint_low, joint_high):
     """One control update: returns (new state, target joint angles (10,) [rad])."""
-    joint_angles_rad, foot_force_per_weight, time_s = (
-        obs.joint_angles_rad, obs.foot_force_per_weight, obs.time_s)
     # Feedback: each neuron sees its own joint angle and its own foot's load.
-    legs = joint_angles_rad.reshape(2, 5)
+    legs = obs.joint_angles_rad.reshape(2, 5)
     angle_of_neuron = jnp.where(_IS_HIP[None], legs[:, 1:2], legs[:, 2:3])  # (2, 4)
     feedback = (params.angle_feedback[None] * angle_of_neuron
-                + params.force_feedback[None] * foot_force_per_weight[:, None])
+                + params.force_feedback[None] * obs.foot_force_per_weight[:, None])
     network = params.network()
     state = matsuoka.step(network, state, feedback.reshape(-1), dt_s)
     y = matsuoka.output(network, state).reshape(2, NEURONS_PER_LEG)
 
-    # Eq. 6 for the pitch joints, the shared sine for the roll joints.
-    hip_pitch = -params.hip_gain_rad * (y[:, 0] - y[:, 1])
-    knee = jnp.clip(params.knee_gain_rad * (y[:, 2] - y[:, 3]), joint_low[2], joint_high[2])
-    hip_pitch = jnp.clip(hip_pitch, joint_low[1], joint_high[1])
-    roll = params.roll_amplitude_rad * jnp.sin(
-        2 * jnp.pi * params.roll_frequency_hz * time_s + params.roll_phase_rad)
-    targets = foot_parallel_targets(jnp.stack([roll, roll]), hip_pitch, knee).reshape(-1)
-    return state, jnp.clip(targets, joint_low, joint_high)
+    # Eq. 6 about the neutral posture, and the shared sine, faded in over ramp_s.
+    fade = jnp.clip(obs.time_s / params.ramp_s, 0.0, 1.0)
+    hip_pitch = jnp.clip(params.neutral_hip_pitch_rad - fade * params.hip_gain_rad
+                         * (y[:, 0] - y[:, 1]), joint_low[1], joint_high[1])
+    knee = jnp.clip(params.neutral_knee_rad + fade * params.knee_gain_rad * (y[:, 2] - y[:, 3]),
+                    joint_low[2], joint_high[2])
+    roll = fade * params.roll_amplitude_rad * jnp.sin(
+        2 * jnp.pi * params.roll_frequency_hz * obs.time_s + params.roll_phase_rad)
+
+    # Swing feet levelled in the world frame, loaded feet parallel to the pelvis.
+    swing = jnp.clip(1.0 - obs.foot_force_per_weight / STANCE_LOAD, 0.0, 1.0)  # (2,)
+    targets = foot_parallel_targets(jnp.stack([roll, roll]), hip_pitch, knee,
+                                    swing * obs.trunk_roll_rad, swing * obs.trunk_pitch_rad)
+    return state, jnp.clip(targets.reshape(-1), joint_low, joint_high)
 
 
 def make(joint_low, joint_high) -> Controller:

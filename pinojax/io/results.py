@@ -23,6 +23,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from pinojax import gait
 from pinojax.config import MJCF_INTEGRATORS
 from pinojax.io.checkpoint import CheckpointError
 
@@ -100,19 +101,34 @@ def read_history(out_dir, before_generation: int | None = None) -> list[dict]:
     return rows
 
 
-def load_best(run_dir) -> dict:
-    path = Path(run_dir) / "best" / "genome.json"
+def load_best(run_dir, best_dir: str = "best") -> dict:
+    path = Path(run_dir) / best_dir / "genome.json"
     if not path.is_file():
-        raise CheckpointError(f"{run_dir} has no best/genome.json; has the run finished a "
+        raise CheckpointError(f"{run_dir} has no {best_dir}/genome.json; has the run finished a "
                               "generation?")
     return json.loads(path.read_text())
 
 
 def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
-    """best/ (genome.json, robot.xml, trajectory.npz) and figures/ of a run; returns the best."""
+    """best/ (genome.json, robot.xml, trajectory.npz) and figures/ of a run; returns the best.
+
+    With several seeds, best/ holds the best of all seeds and seeds/seed-<k>/ the best of each
+    seed k (the same three files).
+    """
     out_dir = Path(out_dir)
     best_fitness = np.asarray(state.best_fitness)
-    seed = int(np.argmax(np.where(np.isfinite(best_fitness), best_fitness, -np.inf)))
+    ranked = np.where(np.isfinite(best_fitness), best_fitness, -np.inf)
+    best = write_best(out_dir / "best", problem, state, int(np.argmax(ranked)), config)
+    if len(best_fitness) > 1:
+        for seed in range(len(best_fitness)):
+            write_best(out_dir / "seeds" / f"seed-{config.seed + seed}", problem, state, seed,
+                       config)
+    write_figures(out_dir, history, problem.robot.length_names)
+    return best
+
+
+def write_best(folder: Path, problem, state, seed: int, config) -> dict:
+    """genome.json, robot.xml and trajectory.npz of the best genome of seed index `seed`."""
     genes = np.asarray(state.best_genome[seed])
 
     # Re-simulate the best genome to record its episode.
@@ -121,10 +137,12 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
     episode = {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(metrics).items()}
     episode["distance_m"] = float(np.asarray(metrics.distance_m))
     episode["forward_m"] = float(np.asarray(metrics.forward_m))
+    episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
+    episode["walks"] = bool(gait.walks(metrics, config.sim))
 
     lengths = np.asarray(problem.lengths(jax.numpy.asarray(genes)), dtype=float)
     best = {
-        "fitness": float(best_fitness[seed]),
+        "fitness": float(np.asarray(state.best_fitness)[seed]),
         "objective": config.objective,
         "seed": config.seed + seed,
         "genes": genes.tolist(),
@@ -132,15 +150,13 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
         "lengths_m": dict(zip(problem.robot.length_names, lengths.tolist())),
         "episode": episode,
     }
-    best_dir = out_dir / "best"
-    best_dir.mkdir(parents=True, exist_ok=True)
-    (best_dir / "genome.json").write_text(json.dumps(best, indent=2))
-    (best_dir / "robot.xml").write_text(problem.robot.mjcf(
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "genome.json").write_text(json.dumps(best, indent=2))
+    (folder / "robot.xml").write_text(problem.robot.mjcf(
         tuple(lengths), problem.robot.spec, timestep_s=config.sim.timestep_s,
         integrator=MJCF_INTEGRATORS[config.sim.integrator],
         name=f"{problem.robot.name}_evolved"))
-    np.savez_compressed(best_dir / "trajectory.npz", **record)
-    write_figures(out_dir, history, problem.robot.length_names)
+    np.savez_compressed(folder / "trajectory.npz", **record)
     return best
 
 

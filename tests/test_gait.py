@@ -1,0 +1,102 @@
+"""The gait measure on constructed foot-height sequences and episode summaries."""
+
+import dataclasses
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pinojax import gait
+from pinojax.config import SimConfig
+from pinojax.rollout import EpisodeMetrics
+
+SIM = SimConfig(episode_s=5.0, control_every=1, timestep_s=0.001)
+UP, DOWN, SHUFFLE = 0.02, 0.0, 0.002  # foot heights [m]: lifted, on the floor, barely lifted
+
+
+def count(heights) -> int:
+    """Steps counted over a sequence of (left, right) foot heights [m]."""
+    counter = gait.start_counter()
+    for pair in heights:
+        counter = gait.count_steps(counter, jnp.asarray(pair, jnp.float64), SIM)
+    return int(counter.steps)
+
+
+def alternate(cycles: int):
+    """Left up, left down, right up, right down, ... for `cycles` pairs of steps."""
+    seq = []
+    for _ in range(cycles):
+        seq += [(UP, DOWN), (DOWN, DOWN), (DOWN, UP), (DOWN, DOWN)]
+    return seq
+
+
+def test_alternating_touchdowns_count_one_step_each():
+    assert count(alternate(3)) == 6
+
+
+def test_the_same_foot_twice_counts_once():
+    assert count([(UP, DOWN), (DOWN, DOWN), (UP, DOWN), (DOWN, DOWN)]) == 1
+
+
+def test_shuffling_below_the_clearance_counts_nothing():
+    seq = [(SHUFFLE, DOWN), (DOWN, DOWN), (DOWN, SHUFFLE), (DOWN, DOWN)] * 3
+    assert count(seq) == 0
+
+
+def test_a_foot_still_in_the_air_has_not_stepped():
+    assert count([(UP, DOWN), (DOWN, DOWN), (DOWN, UP)]) == 1
+
+
+def test_a_foot_must_come_down_to_the_touchdown_height():
+    hovering = 0.5 * (SIM.step_clearance_m + SIM.touchdown_height_m)
+    assert count([(UP, DOWN), (hovering, DOWN), (DOWN, UP), (DOWN, hovering)]) == 0
+
+
+def test_both_feet_landing_together_after_a_hop():
+    # Both lifted, both land in the same observation: left first, then right alternates.
+    assert count([(UP, UP), (DOWN, DOWN)]) == 2
+
+
+def test_standing_still_counts_nothing():
+    assert count([(DOWN, DOWN)] * 10) == 0
+
+
+def walker(**changes) -> EpisodeMetrics:
+    """A summary of a 5-s walk, 0.3 m forward in 12 steps, upright throughout."""
+    zero = np.zeros(())
+    base = dict(
+        com_start_m=np.array([0.0, 0.0, 0.5]), com_end_m=np.array([0.3, 0.02, 0.49]),
+        torque_integral_nms=zero, angular_velocity_integral_rad=zero, foot_lift_max_m=zero,
+        power_max_w=zero, energy_j=zero, tilt_max_deg=np.asarray(8.0),
+        time_alive_s=np.asarray(5.0), com_upright_m=np.array([0.3, 0.02, 0.49]),
+        time_upright_s=np.asarray(5.0), com_height_min_m=np.asarray(0.47),
+        steps=np.asarray(12), fell=np.asarray(False), stalled=np.asarray(False),
+        diverged=np.asarray(False))
+    base.update(changes)
+    return EpisodeMetrics(**base)
+
+
+@pytest.mark.parametrize("changes, walks", [
+    ({}, True),
+    ({"fell": np.asarray(True), "time_alive_s": np.asarray(3.0)}, False),
+    ({"stalled": np.asarray(True), "time_alive_s": np.asarray(2.0)}, False),
+    ({"steps": np.asarray(3)}, False),                                 # too few steps
+    ({"com_end_m": np.array([0.05, 0.0, 0.49])}, False),               # 0.01 m/s: too slow
+    ({"com_end_m": np.array([-0.3, 0.0, 0.49])}, False),               # backwards
+    ({"time_upright_s": np.asarray(2.5)}, False),                      # lost its upright posture
+])
+def test_walks(changes, walks):
+    assert bool(gait.walks(walker(**changes), SIM)) is walks
+
+
+def test_walks_is_elementwise_over_a_population():
+    one, other = walker(), walker(steps=np.asarray(0))
+    batch = EpisodeMetrics(**{f.name: np.stack([getattr(one, f.name), getattr(other, f.name)])
+                              for f in dataclasses.fields(EpisodeMetrics)})
+    assert np.asarray(gait.walks(batch, SIM)).tolist() == [True, False]
+
+
+@pytest.mark.parametrize("tilt, height, upright", [
+    (10.0, 0.5, True), (31.0, 0.5, False), (10.0, 0.3, False)])
+def test_upright(tilt, height, upright):
+    assert bool(gait.is_upright(tilt, height, 0.5, SIM)) is upright
