@@ -208,6 +208,7 @@ def random_params(key: jax.Array, population_size: int) -> cpg_walker.CPGWalkerP
         "neutral_hip_pitch_rad": ((), -0.1, 0.1),
         "neutral_knee_rad": ((), 0.0, 0.3),
         "ramp_s": ((), 0.3, 2.0),
+        "sway_drive": ((), 0.0, 3.0),
     }
     keys = jax.random.split(key, len(ranges))
     return cpg_walker.CPGWalkerParams(**{

@@ -58,6 +58,9 @@ class SimConfig:
     `pinojax.gait.walks`)."""
     walk_min_speed_m_s: float = 0.02
     """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
+    walk_pace_m_s: float = 0.1
+    """The walk objective credits forward distance up to this mean speed over the episode
+    [m/s]: a faster gait scores no more, so lasting the episode is what pays."""
 
     def __post_init__(self):
         if self.integrator not in INTEGRATORS:

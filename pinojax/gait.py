@@ -61,8 +61,9 @@ def is_upright(tilt_deg, com_height_m, start_height_m, sim: SimConfig):
 
 def walks(metrics, sim: SimConfig):
     """Whether each episode (`rollout.EpisodeMetrics`, any leading shape) is a walk (bool)."""
-    lasted = metrics.time_alive_s >= sim.control_steps * sim.control_dt_s - 0.5 * sim.control_dt_s
-    whole = lasted & ~metrics.fell & ~metrics.stalled & ~metrics.diverged
+    # An episode that did not fall, stall or diverge ran to its end (its float32 clock may read
+    # a little less or more than the episode length).
+    whole = ~metrics.fell & ~metrics.stalled & ~metrics.diverged
     upright = metrics.time_upright_s >= metrics.time_alive_s
     fast = metrics.forward_m >= sim.walk_min_speed_m_s * metrics.time_alive_s
     return whole & upright & (metrics.steps >= sim.walk_min_steps) & fast

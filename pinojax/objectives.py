@@ -28,19 +28,24 @@ def forward(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
 
 
 def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
-    """The default: eq. 10 counted only while the robot is upright, and scaled by the square of
-    the share of the episode it stayed upright [m].
+    """The default: eq. 10 counted only while the robot is upright, up to a walking pace, and
+    scaled by the square of the share of the episode it stayed upright [m].
 
-    Forward (+x) displacement of the centre of mass until the last instant the robot was upright
-    (`pinojax.gait.is_upright`), times (time upright / episode length)^2. Under eq. 10 a robot
-    that falls scores the distance its centre of mass travels while falling, about its own
-    height (a median 0.55 m for a held posture), which no 5-s walk of this robot beats; here a
-    fall adds nothing, and the square makes a robot that runs and falls halfway score a quarter
-    of its distance, so that lasting the episode pays more than speed (with the plain share,
-    evolved robots ran at 0.19 m/s and fell after 3.5 s).
+        min(forward_upright, pace x episode) x (time upright / episode)^2
+
+    forward_upright is the forward (+x) displacement of the centre of mass until the last
+    instant the robot was upright (`pinojax.gait.is_upright`); pace is `sim.walk_pace_m_s`.
+    Why not eq. 10 itself: a robot that falls scores the distance its centre of mass travels
+    while falling, about its own height (a median 0.55 m for a held posture), which no 5-s walk
+    of this robot beats. Here a fall adds nothing; the square makes a robot that falls halfway
+    score a quarter of its distance; and the cap stops paying for speed beyond a walking pace.
+    Measured on CPU runs of 64 x 40: with the plain share the best robots ran at 0.19 m/s and
+    fell after 3.5 s; with the square but no cap one ran 5 s at 0.23 m/s, so close to falling
+    that re-simulating it in another batch made it fall at 3.7 s.
     """
     episode_s = sim.control_steps * sim.control_dt_s
-    return m.forward_upright_m * (m.time_upright_s / episode_s) ** 2
+    credited = jnp.minimum(m.forward_upright_m, sim.walk_pace_m_s * episode_s)
+    return credited * (m.time_upright_s / episode_s) ** 2
 
 
 def efficiency(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:

@@ -255,16 +255,17 @@ def _report(run: Run) -> dict:
     }
 
 
-def replay_report(run_dir, *, write: bool = True) -> dict:
+def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dict:
     """Replay a run's best genome natively and compare its episode with the MJX one.
 
     Returns a dict: `mjx` and `native` each with distance_m (eq. 10), time_alive_s, fell,
     stalled, diverged; `difference` (native - MJX, whether both ended the same way, and the
     largest distance between the two pelvis positions over the walked part and the whole
     episode [m]); `settings` (timestep, integrator, the MJX run's dtype). With `write`, also
-    saved as best/replay.json. `format_report` prints it as a table.
+    saved as replay.json beside the genome (`best_dir`, best/ by default). `format_report`
+    prints it as a table.
     """
-    run = load_run(run_dir)
+    run = load_run(run_dir, best_dir)
     report = _report(run)
     if write:
         _write_report(run, report)

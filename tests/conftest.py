@@ -48,7 +48,7 @@ def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1, ramp_s=1e-3):
         time_constant_s=f(0.1), adaptation_time_constant_s=f(0.2), beta=f(2.5),
         tonic_input=f(1.0), slope=f(5.0), hip_gain_rad=f(hip), knee_gain_rad=f(knee),
         angle_feedback=f(np.full(4, feedback)), force_feedback=f(np.full(4, 2 * feedback)),
-        roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0),
+        roll_amplitude_rad=f(roll), roll_frequency_hz=f(1.0), roll_phase_rad=f(0.0), sway_drive=f(0.0),
         neutral_hip_pitch_rad=f(0.0), neutral_knee_rad=f(0.0), ramp_s=f(ramp_s))
 
 

@@ -67,8 +67,8 @@ def test_best_fitness_never_decreases_and_matches_replayed_episode(full_run):
     rows = read_history(full_run)
     best = json.loads((full_run / "best" / "genome.json").read_text())
     assert best["fitness"] == pytest.approx(max(r["fitness/best"] for r in rows))
-    # The recorded episode of the best genome reproduces its fitness (distance, eq. 10).
-    assert best["episode"]["distance_m"] == pytest.approx(best["fitness"], rel=1e-9)
+    # The recorded episode of the best genome reproduces its fitness.
+    assert best["episode"]["fitness"] == pytest.approx(best["fitness"], rel=1e-9)
 
 
 def test_same_seed_same_run(full_run, tmp_path):

@@ -9,6 +9,12 @@ Wiring (joints numbered as in `pinojax.robots.biped10`):
   posture; the paper's eq. 6 is the case hip_0 = knee_0 = 0.
 - Roll joints 1, 5, 6, 10 follow one shared sine oscillator (frontal sway): both hip rolls get
   A sin(2 pi f t + phi), both ankle rolls the opposite, so the feet stay level.
+- The same oscillator paces the legs: sin(2 pi f t) is an input of strength `sway_drive` to the
+  hip neurons (+ to the left flexor and the right extensor, - to the other two), so the leg
+  rhythm entrains to the sway and phi sets where in the stride the body sways. Without it the
+  network's own frequency would have to match f to a few hundredths of a hertz for the stepping
+  to stay in step with the sway over an episode; with drives of 1..4, 96-100 % of random
+  networks lock to a drive of 0.8-2.5 Hz (without: 24 % are within 0.34 Hz by chance).
 - Start-up: the oscillation (pitch and roll) is faded in linearly over `ramp_s` seconds, so the
   first target is the initial posture and the controller does not kick the robot at t = 0
   (without it the first target differed from the initial posture by a median 0.66 rad).
@@ -36,6 +42,8 @@ from pinojax.control import matsuoka
 from pinojax.control.base import Controller, Observation
 
 NEURONS_PER_LEG = 4
+#: Sign of the sway oscillator's input to each neuron, [Hf, He, Kf, Ke] left then right.
+_DRIVE = np.array([1.0, -1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0])
 #: Neurons whose joint is the hip pitch (True) or the knee (False), in [Hf, He, Kf, Ke] order.
 _IS_HIP = np.array([True, True, False, False])  # numpy: importing must not start JAX
 #: Foot load (fraction of the robot's weight) from which a foot is no longer levelled in the
@@ -62,6 +70,7 @@ class CPGWalkerParams:
     roll_amplitude_rad: jax.Array
     roll_frequency_hz: jax.Array
     roll_phase_rad: jax.Array
+    sway_drive: jax.Array             # strength of the sway oscillator's input to the hips
     neutral_hip_pitch_rad: jax.Array  # hip_0, both legs
     neutral_knee_rad: jax.Array       # knee_0, both legs
     ramp_s: jax.Array                 # fade-in time of the oscillation [s]
@@ -99,8 +108,10 @@ def step(params: CPGWalkerParams, state: matsuoka.MatsuokaState, obs: Observatio
     angle_of_neuron = jnp.where(_IS_HIP[None], legs[:, 1:2], legs[:, 2:3])  # (2, 4)
     feedback = (params.angle_feedback[None] * angle_of_neuron
                 + params.force_feedback[None] * obs.foot_force_per_weight[:, None])
+    sway = 2 * jnp.pi * params.roll_frequency_hz * obs.time_s
+    drive = params.sway_drive * jnp.sin(sway) * _DRIVE
     network = params.network()
-    state = matsuoka.step(network, state, feedback.reshape(-1), dt_s)
+    state = matsuoka.step(network, state, feedback.reshape(-1) + drive, dt_s)
     y = matsuoka.output(network, state).reshape(2, NEURONS_PER_LEG)
 
     # Eq. 6 about the neutral posture, and the shared sine, faded in over ramp_s.
@@ -109,8 +120,7 @@ def step(params: CPGWalkerParams, state: matsuoka.MatsuokaState, obs: Observatio
                          * (y[:, 0] - y[:, 1]), joint_low[1], joint_high[1])
     knee = jnp.clip(params.neutral_knee_rad + fade * params.knee_gain_rad * (y[:, 2] - y[:, 3]),
                     joint_low[2], joint_high[2])
-    roll = fade * params.roll_amplitude_rad * jnp.sin(
-        2 * jnp.pi * params.roll_frequency_hz * obs.time_s + params.roll_phase_rad)
+    roll = fade * params.roll_amplitude_rad * jnp.sin(sway + params.roll_phase_rad)
 
     # Swing feet levelled in the world frame, loaded feet parallel to the pelvis.
     swing = jnp.clip(1.0 - obs.foot_force_per_weight / STANCE_LOAD, 0.0, 1.0)  # (2,)

@@ -23,7 +23,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from pinojax import gait
+from pinojax import gait, objectives
 from pinojax.config import MJCF_INTEGRATORS
 from pinojax.io.checkpoint import CheckpointError
 
@@ -139,6 +139,8 @@ def write_best(folder: Path, problem, state, seed: int, config) -> dict:
     episode["forward_m"] = float(np.asarray(metrics.forward_m))
     episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
     episode["walks"] = bool(gait.walks(metrics, config.sim))
+    episode["fitness"] = float(np.asarray(
+        objectives.evaluate(config.objective, metrics, config.sim))[0])
 
     lengths = np.asarray(problem.lengths(jax.numpy.asarray(genes)), dtype=float)
     best = {
