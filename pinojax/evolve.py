@@ -111,7 +111,10 @@ def next_state(state: EvolutionState, metrics, ga_params: GAParams, *, problem,
 
     ranked = sanitize_fitness(fitness)
     best = jnp.argmax(ranked)
-    improved = ranked[best] > state.best_fitness
+    # Ties go to the newer genome: under a capped objective such as `walk` many genomes reach
+    # the cap, and the one that reached it again in the latest generation (an elite that kept
+    # its score when re-simulated among other robots) is the sturdier record.
+    improved = ranked[best] >= state.best_fitness
     best_genome = jnp.where(improved, state.population[best], state.best_genome)
     best_fitness = jnp.where(improved, fitness[best], state.best_fitness)
 
