@@ -138,15 +138,29 @@ class CoevolutionProblem:
         """(upper body, thigh, shank) lengths [m] of one genome (G,)."""
         return decode(genes).lengths_m
 
-    def evaluate(self, population: jax.Array) -> rollout.EpisodeMetrics:
-        """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout."""
+    def random_pushes(self, key: jax.Array, count: int) -> rollout.Push:
+        """`count` pushes (leading (count,) axis) drawn as `SimConfig.push_max_m_s` says."""
+        sim, dtype = self.sim, self.model.opt.timestep.dtype
+        key_time, key_angle, key_size = jax.random.split(key, 3)
+        episode_s = sim.control_steps * sim.control_dt_s
+        time_s = episode_s * jax.random.uniform(
+            key_time, (count,), dtype, sim.push_earliest_fraction, sim.push_latest_fraction)
+        angle = jax.random.uniform(key_angle, (count,), dtype, 0.0, 2 * jnp.pi)
+        size = sim.push_max_m_s * jnp.sqrt(jax.random.uniform(key_size, (count,), dtype))
+        velocity = size[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], axis=-1)
+        return rollout.Push(time_s=time_s, velocity_m_s=velocity)
+
+    def evaluate(self, population: jax.Array,
+                 pushes: rollout.Push | None = None) -> rollout.EpisodeMetrics:
+        """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout, each robot
+        pushed as `pushes` (P,) says (none if None)."""
         phenotype = jax.vmap(decode)(population.astype(self.model.opt.timestep.dtype))
         with jax.named_scope("build_models"):
             models, in_axes = morphology.build_models(self.model, self.index, phenotype.lengths_m,
                                                       self.robot.spec)
         return rollout.simulate_population(models, in_axes, self.layout, self.sim,
                                            self.controller, phenotype.controller,
-                                           phenotype.initial, **self.pd_gains)
+                                           phenotype.initial, push=pushes, **self.pd_gains)
 
     @functools.cached_property
     def jit_trajectory(self):

@@ -58,6 +58,13 @@ class SimConfig:
     `pinojax.gait.walks`)."""
     walk_min_speed_m_s: float = 0.02
     """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
+    push_max_m_s: float = 0.04
+    """During evolution every robot is pushed once per episode: its root's horizontal velocity
+    changes by up to this much [m/s], in a random direction (uniform over the disc), at a
+    random time between the two fractions of the episode below. 0: no pushes. Recorded and
+    replayed episodes are not pushed."""
+    push_earliest_fraction: float = 0.3
+    push_latest_fraction: float = 0.8
     walk_pace_m_s: float = 0.1
     """The walk objective credits forward distance up to this mean speed over the episode
     [m/s]: a faster gait scores no more, so lasting the episode is what pays."""

@@ -22,6 +22,8 @@ from pinojax.ga import GAParams, next_generation, sanitize_fitness
 
 #: fold_in stream of the first population; generation g uses stream g (never this large).
 _INIT_STREAM = 2**32 - 1
+#: fold_in stream of the evaluation (pushes); generation g folds g into it.
+_EVALUATE_STREAM = 2**32 - 2
 
 
 @jax.tree_util.register_dataclass
@@ -74,11 +76,24 @@ def generation_metrics(fitness: jax.Array, metrics, population: jax.Array, probl
     return out
 
 
+def evaluation_key(state: EvolutionState) -> jax.Array:
+    """The key of generation `state.generation`'s evaluation (independent of its breeding)."""
+    return jax.random.fold_in(jax.random.fold_in(state.key, _EVALUATE_STREAM), state.generation)
+
+
+def _pushes(problem, key: jax.Array, count: int):
+    """The problem's random pushes for one evaluation, or None if it has none or they are off."""
+    if not hasattr(problem, "random_pushes") or not problem.sim.push_max_m_s > 0:
+        return None
+    return problem.random_pushes(key, count)
+
+
 def generation_step(state: EvolutionState, ga_params: GAParams, *, problem,
                     objective: str, num_elites: int):
     """Evaluate `state.population`, then breed the next one. Returns (state, metrics dict)."""
+    pushes = _pushes(problem, evaluation_key(state), state.population.shape[0])
     with jax.named_scope("evaluate"):
-        metrics = problem.evaluate(state.population)
+        metrics = problem.evaluate(state.population, pushes)
     return next_state(state, metrics, ga_params, problem=problem, objective=objective,
                       num_elites=num_elites)
 
@@ -93,8 +108,12 @@ def seeds_generation_step(states: EvolutionState, ga_params: GAParams, *, proble
     seeds, size, genes = states.population.shape
     # Robot-major order (P, S): a sharding of the population axis stays one block per device.
     robots = jnp.swapaxes(states.population, 0, 1).reshape(size * seeds, genes)
+    pushes = jax.vmap(lambda s: _pushes(problem, evaluation_key(s), size))(states)
+    if pushes is not None:  # (S, P, ...) -> robot order (P x S, ...)
+        pushes = jax.tree_util.tree_map(
+            lambda x: jnp.swapaxes(x, 0, 1).reshape(size * seeds, *x.shape[2:]), pushes)
     with jax.named_scope("evaluate"):
-        metrics = problem.evaluate(robots)
+        metrics = problem.evaluate(robots, pushes)
     metrics = jax.tree_util.tree_map(
         lambda x: jnp.swapaxes(x.reshape(size, seeds, *x.shape[1:]), 0, 1), metrics)
     advance = functools.partial(next_state, problem=problem, objective=objective,

@@ -84,6 +84,22 @@ class InitialState:
     root_velocity_m_s: jax.Array     # (2,) forward (x) and lateral (y) velocity
 
 
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Push:
+    """A shove of the robot at one instant: the root's horizontal velocity changes by
+    `velocity_m_s` at the first control step at or after `time_s` (an impulse of the robot's
+    mass times that change). Evolution pushes every robot once per evaluation, so that a gait
+    which only survives its own unperturbed episode does not win."""
+
+    time_s: jax.Array        # () [s]; inf: never
+    velocity_m_s: jax.Array  # (2,) change of the forward and lateral velocity [m/s]
+
+
+def no_push(dtype=jnp.float32) -> Push:
+    return Push(time_s=jnp.array(jnp.inf, dtype), velocity_m_s=jnp.zeros(2, dtype))
+
+
 def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
     """A copy of `mj_model` with the timestep, integrator and solver settings of `sim`."""
     mj_model = copy.deepcopy(mj_model)
@@ -152,6 +168,8 @@ class _Carry:
     stall_anchor_s: jax.Array   # time the COM was last that far from the anchor
     upright: jax.Array          # bool: upright at every control step so far
     step_counter: gait.StepCounter
+    push: Push
+    pushed: jax.Array           # bool: the push has been applied
     chunk: jax.Array
 
 
@@ -171,6 +189,10 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
                  params, kp: float, kd: float, torque_limit: float, carry: _Carry) -> _Carry:
     """One controller update and `sim.control_every` physics steps, metrics included."""
     data, metrics = carry.data, carry.metrics
+    due = ~carry.pushed & (data.time >= carry.push.time_s)
+    root = slice(layout.root_dof, layout.root_dof + 2)
+    data = data.replace(qvel=data.qvel.at[root].add(
+        jnp.where(due, carry.push.velocity_m_s, 0.0).astype(data.qvel.dtype)))
     obs = observe(model, data, layout)
     controller_state, targets = controller.step(params, carry.controller_state, obs,
                                                 sim.control_dt_s)
@@ -238,10 +260,11 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
     alive = carry.alive & ~fell & ~stalled & ~diverged
     return _Carry(data=data, controller_state=controller_state, metrics=metrics, alive=alive,
                   stall_anchor_m=anchor, stall_anchor_s=anchor_s, upright=upright,
-                  step_counter=step_counter, chunk=carry.chunk)
+                  step_counter=step_counter, push=carry.push, pushed=carry.pushed | due,
+                  chunk=carry.chunk)
 
 
-def _start(model, layout, sim, controller, params, initial) -> _Carry:
+def _start(model, layout, sim, controller, params, initial, push=None) -> _Carry:
     data = initial_data(model, layout, initial, sim.initial_penetration_m)
     com = data.subtree_com[layout.root_body]
     zero = jnp.zeros((), data.qpos.dtype)
@@ -254,7 +277,8 @@ def _start(model, layout, sim, controller, params, initial) -> _Carry:
     return _Carry(data=data, controller_state=controller.init(params), metrics=metrics,
                   alive=jnp.array(True), stall_anchor_m=com[:2], stall_anchor_s=zero,
                   upright=jnp.array(True), step_counter=gait.start_counter(),
-                  chunk=jnp.array(0, jnp.int32))
+                  push=no_push(data.qpos.dtype) if push is None else push,
+                  pushed=jnp.array(False), chunk=jnp.array(0, jnp.int32))
 
 
 def _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry) -> _Carry:
@@ -284,11 +308,13 @@ def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Contr
 
 def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimConfig,
                         controller: Controller, params, initial: InitialState, *, kp: float,
-                        kd: float, torque_limit: float) -> EpisodeMetrics:
+                        kd: float, torque_limit: float,
+                        push: Push | None = None) -> EpisodeMetrics:
     """Roll out a population's episodes together and return their metrics (P, ...).
 
     `models` and `model_axes` are what `morphology.build_models` returns (only the edited fields
-    carry the population axis); `params` and `initial` have a leading (P,) axis. Chunks run
+    carry the population axis); `params`, `initial` and `push` (optional: none) have a leading
+    (P,) axis. Chunks run
     while any robot is running; a robot that has stopped is frozen. That is what
     `jax.vmap(simulate)` computes, to the bit, but with the loop written at the population level
     tracing batches its body once rather than iterating to a fixpoint of batched carries,
@@ -304,8 +330,9 @@ def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimC
             lambda n, o: jnp.where(running.reshape(running.shape + (1,) * (n.ndim - 1)), n, o),
             new, carry)
 
-    start = jax.vmap(lambda m, p, i: _start(m, layout, sim, controller, p, i),
-                     in_axes=(model_axes, 0, 0))(models, params, initial)
+    start = jax.vmap(lambda m, p, i, k: _start(m, layout, sim, controller, p, i, k),
+                     in_axes=(model_axes, 0, 0, 0 if push is not None else None))(
+        models, params, initial, push)
     with jax.named_scope("rollout"):
         carry = jax.lax.while_loop(lambda c: jnp.any(_running(sim, c)), chunk, start)
     return carry.metrics
