@@ -37,6 +37,9 @@ _RUN_FLAGS = {
     "--seeds": (None, "seeds", int, "independent evolutions run together (seed, seed+1, ...)"),
     "--checkpoint-every": (None, "checkpoint_every", int, "generations between checkpoints"),
     "--devices": (None, "devices", int, "shard the population over this many JAX devices"),
+    "--initial-population": (None, "initial_population", str,
+                             "start from the genomes of this population.json (e.g. "
+                             "experiments/results/walkers/population.json) instead of random ones"),
 }
 
 

@@ -85,6 +85,9 @@ class RunConfig:
     devices: int = 1
     """Shard the population over this many JAX devices (the results do not depend on it)."""
     preset: str = "default"
+    initial_population: str | None = None
+    """A population.json (as runs write it) whose genomes form the first generation, repeated
+    or cut to the population size; None: uniformly random genomes."""
 
     def __post_init__(self):
         objectives.check_names(self.objective)
@@ -135,8 +138,15 @@ def _initial_states(seed: int, seeds: int, population_size: int,
 
 def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
     """The (seeds,)-batched state of a new run."""
-    return _initial_states(config.seed, config.seeds, config.ga.population_size,
-                           problem.genome.size)
+    states = _initial_states(config.seed, config.seeds, config.ga.population_size,
+                             problem.genome.size)
+    if config.initial_population is None:
+        return states
+    genes = results.read_population(config.initial_population, problem.genome)
+    rows = np.resize(genes, (config.ga.population_size, genes.shape[1]))  # repeats rows
+    population = jnp.broadcast_to(jnp.asarray(rows, states.population.dtype),
+                                  states.population.shape)
+    return dataclasses.replace(states, population=population, best_genome=population[:, 0])
 
 
 class _StopRequest:
@@ -267,7 +277,10 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
             pass
     problem = problem_for(config.sim, config.robot)
     metadata = config.fingerprint(problem.genome.fingerprint())
-    template = initial_state(config, problem)
+    # A resumed run's state comes from its checkpoint: the template only gives the shapes.
+    template = (_initial_states(config.seed, config.seeds, config.ga.population_size,
+                                problem.genome.size) if resume
+                else initial_state(config, problem))
 
     if resume:
         checkpointer = Checkpointer(out_dir, metadata)

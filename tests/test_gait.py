@@ -49,7 +49,7 @@ def test_a_foot_still_in_the_air_has_not_stepped():
 
 def test_a_foot_must_come_down_to_the_touchdown_height():
     hovering = 0.5 * (SIM.step_clearance_m + SIM.touchdown_height_m)
-    assert count([(UP, DOWN), (hovering, DOWN), (DOWN, UP), (DOWN, hovering)]) == 0
+    assert count([(UP, DOWN), (hovering, DOWN), (hovering, UP), (hovering, hovering)]) == 0
 
 
 def test_both_feet_landing_together_after_a_hop():

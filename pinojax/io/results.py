@@ -101,6 +101,33 @@ def read_history(out_dir, before_generation: int | None = None) -> list[dict]:
     return rows
 
 
+POPULATION = "population.json"
+
+
+def write_population(path, genes, genome) -> None:
+    """Save genomes (N, G) with the layout they belong to (`GenomeLayout`) as JSON."""
+    Path(path).write_text(json.dumps({"genome": genome.fingerprint(),
+                                      "genes": np.asarray(genes, np.float64).tolist()}))
+
+
+def read_population(path, genome) -> np.ndarray:
+    """Genomes (N, G) of a population.json written for `genome`; one-line ValueError if not."""
+    path = Path(path)
+    try:
+        saved = json.loads(path.read_text())
+        genes = np.asarray(saved["genes"], np.float64)
+        fingerprint = saved["genome"]
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"cannot read the population {path}: {error}") from None
+    if fingerprint != json.loads(json.dumps(genome.fingerprint())):
+        raise ValueError(f"{path} holds genomes of another layout than this problem's")
+    if genes.ndim != 2 or genes.shape[0] < 1 or genes.shape[1] != genome.size:
+        raise ValueError(f"{path} holds genes of shape {genes.shape}, not (N, {genome.size})")
+    if not np.all(np.isfinite(genes)) or genes.min() < 0 or genes.max() > 1:
+        raise ValueError(f"{path} holds genes outside [0, 1]")
+    return genes
+
+
 def load_best(run_dir, best_dir: str = "best") -> dict:
     path = Path(run_dir) / best_dir / "genome.json"
     if not path.is_file():
@@ -113,12 +140,16 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
     """best/ (genome.json, robot.xml, trajectory.npz) and figures/ of a run; returns the best.
 
     With several seeds, best/ holds the best of all seeds and seeds/seed-<k>/ the best of each
-    seed k (the same three files).
+    seed k (the same three files). population.json holds the next generation of the best seed
+    (what `--initial-population` starts from).
     """
     out_dir = Path(out_dir)
     best_fitness = np.asarray(state.best_fitness)
     ranked = np.where(np.isfinite(best_fitness), best_fitness, -np.inf)
-    best = write_best(out_dir / "best", problem, state, int(np.argmax(ranked)), config)
+    best_seed = int(np.argmax(ranked))
+    best = write_best(out_dir / "best", problem, state, best_seed, config)
+    write_population(out_dir / POPULATION, np.asarray(state.population[best_seed]),
+                     problem.genome)
     if len(best_fitness) > 1:
         for seed in range(len(best_fitness)):
             write_best(out_dir / "seeds" / f"seed-{config.seed + seed}", problem, state, seed,
