@@ -103,6 +103,6 @@ SIM_PRESETS = {
     # The paper's setting: RK4 at 0.2 ms for 5 s.
     "paper": SimConfig(timestep_s=0.0002, integrator="rk4", episode_s=5.0, control_every=5),
     "default": SimConfig(),
-    # Short episodes for laptops and tests.
-    "quick": SimConfig(timestep_s=0.002, episode_s=2.0),
+    # Short episodes at a coarse step, for tests and looks (too short for walking to count).
+    "short": SimConfig(timestep_s=0.002, episode_s=2.0),
 }

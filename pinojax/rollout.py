@@ -8,6 +8,10 @@ robots all fall in the first second costs about a second of simulation, not the 
 A robot that has stopped keeps its metrics from the moment it stopped ("alive mask"). A robot
 whose state turns non-finite or explodes is flagged `diverged`, keeps its last finite metrics,
 and is scored worst by the objectives: quarantined, never a crash.
+
+Besides the paper's accumulators the metrics hold the gait (`pinojax.gait`: alternating steps,
+the last upright instant, the lowest centre of mass). An optional `Push` per robot changes its
+horizontal velocity once, at a given time, as evolution's test of robustness.
 """
 
 from __future__ import annotations
@@ -295,14 +299,14 @@ def _running(sim: SimConfig, carry: _Carry) -> jax.Array:
 
 def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
              params, initial: InitialState, *, kp: float, kd: float,
-             torque_limit: float) -> EpisodeMetrics:
-    """Roll out one genome's episode and return its metrics (for a population, use
-    `simulate_population`)."""
+             torque_limit: float, push: Push | None = None) -> EpisodeMetrics:
+    """Roll out one genome's episode (pushed as `push` says, if given) and return its metrics
+    (for a population, use `simulate_population`)."""
     chunk = functools.partial(_chunk, model, layout, sim, controller, params, kp, kd,
                               torque_limit)
     with jax.named_scope("rollout"):
         carry = jax.lax.while_loop(functools.partial(_running, sim), chunk,
-                                   _start(model, layout, sim, controller, params, initial))
+                                   _start(model, layout, sim, controller, params, initial, push))
     return carry.metrics
 
 

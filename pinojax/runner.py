@@ -124,9 +124,10 @@ PRESETS = {
     "paper": RunConfig(sim=SIM_PRESETS["paper"], preset="paper"),
     # Paper GA with the default simulation (Euler, 1 ms, 5 s).
     "default": RunConfig(preset="default"),
-    # A few minutes on a 2-core laptop: small population, 2 s episodes at 2 ms.
+    # A few minutes on a 2-core laptop: a small population, the default simulation (a walk
+    # needs the whole 5 s episode).
     "quick": RunConfig(ga=GAConfig(population_size=32, generations=15),
-                       sim=SIM_PRESETS["quick"], checkpoint_every=5, preset="quick"),
+                       checkpoint_every=5, preset="quick"),
 }
 
 
@@ -333,6 +334,9 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     if bar is not None:
         bar.close()
     checkpointer.close()
+    if jax.process_count() > 1:  # process 0 writes the results: every process sends its shards
+        state = dataclasses.replace(
+            state, population=multihost_utils.process_allgather(state.population, tiled=True))
     if not primary:
         return out_dir
 

@@ -17,8 +17,10 @@ from pinojax.io.checkpoint import Checkpointer
 # replay tests (test_show) can ask for agreement to rounding.
 TINY = runner.RunConfig(
     ga=runner.GAConfig(population_size=8, generations=4),
+    # No pushes: the fitness of the best genome is then that of its recorded episode (evolution's
+    # pushes are not applied to the recording; see SimConfig.push_max_m_s).
     sim=SimConfig(timestep_s=0.002, episode_s=0.3, solver_iterations=4,
-                  line_search_iterations=8),
+                  line_search_iterations=8, push_max_m_s=0.0),
     checkpoint_every=1, preset="quick")
 
 FITNESS_COLUMNS = ("fitness/best", "fitness/mean", "fitness/std", "episode/distance_best_m")

@@ -46,18 +46,31 @@ def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_f
 
 @pytest.fixture(scope="module")
 def batch_metrics(biped, nominal_mjx):
-    """Four robots in one vmapped rollout: standing, pushed over, NaN start, walking gait."""
-    lengths = jnp.array([LENGTHS] * 4)
+    """Five robots in one vmapped rollout: standing, pushed over at the start, NaN start,
+    walking gait, standing and pushed sideways at 0.3 s."""
+    lengths = jnp.array([LENGTHS] * 5)
     models, in_axes = morphology.build_models(nominal_mjx, biped["index"], lengths)
     stand, walk = controller_params(0, 0, 0, 0), controller_params()
-    params = jax.tree_util.tree_map(lambda *x: jnp.stack(x), stand, stand, stand, walk)
-    joints = jnp.zeros((4, 10))
-    velocity = jnp.array([[0.0, 0.0], [2.5, 0.0], [jnp.nan, 0.0], [0.3, 0.0]])
+    params = jax.tree_util.tree_map(lambda *x: jnp.stack(x), stand, stand, stand, walk, stand)
+    joints = jnp.zeros((5, 10))
+    velocity = jnp.array([[0.0, 0.0], [2.5, 0.0], [jnp.nan, 0.0], [0.3, 0.0], [0.0, 0.0]])
+    push = rollout.Push(time_s=jnp.array([jnp.inf] * 4 + [PUSH_TIME_S]),
+                        velocity_m_s=jnp.array([[0.0, 0.0]] * 4 + [[0.0, 1.5]]))
     sim = PHYSICS_SIM
-    run = jax.jit(jax.vmap(lambda m, p, i: rollout.simulate(
-        m, biped["layout"], sim, biped["controller"], p, i, **biped["pd"]),
-        in_axes=(in_axes, 0, 0)))
-    return run(models, params, rollout.InitialState(joints, velocity))
+    run = jax.jit(jax.vmap(lambda m, p, i, k: rollout.simulate(
+        m, biped["layout"], sim, biped["controller"], p, i, push=k, **biped["pd"]),
+        in_axes=(in_axes, 0, 0, 0)))
+    return run(models, params, rollout.InitialState(joints, velocity), push)
+
+
+PUSH_TIME_S = 0.3
+
+
+def test_a_push_comes_when_it_is_due(batch_metrics):
+    # The same standing robot as robot 0, pushed sideways at 0.3 s: it falls, after the push.
+    assert not bool(batch_metrics.fell[0]) and bool(batch_metrics.fell[4])
+    assert PUSH_TIME_S < float(batch_metrics.time_alive_s[4]) < 1.0
+    assert abs(float(batch_metrics.com_end_m[4, 1])) > abs(float(batch_metrics.com_end_m[4, 0]))
 
 
 def test_standing_robot_is_not_fallen(batch_metrics):

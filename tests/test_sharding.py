@@ -34,7 +34,7 @@ SCRIPT = textwrap.dedent(f"""
     problem = runner.problem_for(config.sim)
     results = {{}}
     for devices in (1, 4):
-        step, _ = runner.compiled_step(config.sim, "biped10", "distance", {POPULATION},
+        step, _ = runner.compiled_step(config.sim, "biped10", config.objective, {POPULATION},
                                        {SEEDS}, 2, problem.genome.size, devices)
         state = runner.place(runner.initial_state(config, problem),
                              runner.state_sharding(devices))

@@ -119,11 +119,17 @@ def _genes(**values):
 
 def test_native_metrics_follow_the_rollout_rules_for_walking_falling_and_stalling(
         long_trajectory):
-    # A robot that stands still (stalls at 0.5 s) and random ones (most fall within 0.8 s)
+    # A robot that stands still (stalls at 0.5 s) and random ones whose oscillation starts at
+    # once with the largest gains (two of these three fall within 0.8 s, one keeps going)
     standing = _genes(hip_gain_rad=0.0, knee_gain_rad=0.0, roll_amplitude_rad=0.0,
-                      initial_vx_m_s=0.0, initial_knee_rad=0.0)
+                      sway_drive=0.0, initial_vx_m_s=0.0, initial_knee_rad=0.0)
     rng = np.random.default_rng(0)
-    genomes = [standing] + [rng.uniform(size=LAYOUT.size) for _ in range(3)]
+    genomes = [standing]
+    for _ in range(3):
+        genes = rng.uniform(size=LAYOUT.size)
+        for name, value in (("ramp_s", 0.0), ("hip_gain_rad", 1.0), ("knee_gain_rad", 1.0)):
+            genes[LAYOUT.slices()[name]] = value
+        genomes.append(genes)
     endings = []
     for genes in genomes:
         record, metrics = long_trajectory(jnp.asarray(genes))

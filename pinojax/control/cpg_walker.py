@@ -43,7 +43,7 @@ from pinojax.control.base import Controller, Observation
 
 NEURONS_PER_LEG = 4
 #: Sign of the sway oscillator's input to each neuron, [Hf, He, Kf, Ke] left then right.
-_DRIVE = np.array([1.0, -1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0])
+_DRIVE = (1.0, -1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0)
 #: Neurons whose joint is the hip pitch (True) or the knee (False), in [Hf, He, Kf, Ke] order.
 _IS_HIP = np.array([True, True, False, False])  # numpy: importing must not start JAX
 #: Foot load (fraction of the robot's weight) from which a foot is no longer levelled in the
@@ -109,7 +109,9 @@ def step(params: CPGWalkerParams, state: matsuoka.MatsuokaState, obs: Observatio
     feedback = (params.angle_feedback[None] * angle_of_neuron
                 + params.force_feedback[None] * obs.foot_force_per_weight[:, None])
     sway = 2 * jnp.pi * params.roll_frequency_hz * obs.time_s
-    drive = params.sway_drive * jnp.sin(sway) * _DRIVE
+    # Built at trace time in the feedback's dtype: a float64 module-level array here was
+    # cached by JAX as float32 after a float32 trace and broke a later float64 one.
+    drive = params.sway_drive * jnp.sin(sway) * jnp.asarray(_DRIVE, feedback.dtype)
     network = params.network()
     state = matsuoka.step(network, state, feedback.reshape(-1) + drive, dt_s)
     y = matsuoka.output(network, state).reshape(2, NEURONS_PER_LEG)

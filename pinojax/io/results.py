@@ -159,7 +159,12 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
 
 
 def write_best(folder: Path, problem, state, seed: int, config) -> dict:
-    """genome.json, robot.xml and trajectory.npz of the best genome of seed index `seed`."""
+    """genome.json, robot.xml and trajectory.npz of the best genome of seed index `seed`.
+
+    `fitness` is the genome's score in the evaluation that made it the best (under that
+    generation's push, if pushes are on); `episode` is its recorded episode without a push,
+    with `episode.fitness` that episode's score.
+    """
     genes = np.asarray(state.best_genome[seed])
 
     # Re-simulate the best genome to record its episode.
