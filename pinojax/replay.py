@@ -20,7 +20,7 @@ from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import trunk_pitch_roll, with_options
+from pinojax.rollout import EpisodeMetrics, trunk_pitch_roll, with_options
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
@@ -167,8 +167,6 @@ def native_summary(metrics: dict, sim: SimConfig) -> dict:
 def native_episode_metrics(metrics: dict):
     """The fields of `rollout.EpisodeMetrics` that `gait.walks` and the objectives read, from
     the native metrics dict (the others are zero)."""
-    from pinojax.rollout import EpisodeMetrics
-
     zero = np.zeros(())
     return EpisodeMetrics(
         com_start_m=np.asarray(metrics["com_start_m"]), com_end_m=np.asarray(metrics["com_end_m"]),
