@@ -135,29 +135,41 @@ def test_render_trajectory_rejects_bad_input(scene):
 
 
 @FORK_WARNING
-def test_backend_rebinds_after_mujoco_was_imported():
-    """With MUJOCO_GL unset and mujoco imported first, rendering still picks a headless backend."""
+def test_importing_pinojax_chooses_a_headless_backend_before_mujoco():
+    """With MUJOCO_GL unset, `import pinojax` sets it before mujoco reads it, so rendering
+    works with no rebinding of MuJoCo's GL module; mujoco imported first gets a one-line error."""
     script = textwrap.dedent(
         """
-        import mujoco, numpy as np
-        from pinojax.viz import render_trajectory, select_gl_backend
+        import os, sys
+        if sys.argv[1] == "mujoco-first":
+            import mujoco
+        from pinojax.viz import RenderError, render_trajectory
+        import mujoco
         model = mujoco.MjModel.from_xml_string(
             '<mujoco><worldbody><light pos="0 0 2"/><geom type="plane" size="1 1 .1"/>'
             '<body name="torso" pos="0 0 .2"><freejoint/><geom type="sphere" size=".1"/>'
             '</body></worldbody></mujoco>')
-        frames = render_trajectory(model, model.qpos0[None], timestep_s=0.01, width=32, height=24)
-        print(select_gl_backend(), frames.shape, frames.std() > 0)
+        try:
+            frames = render_trajectory(model, model.qpos0[None], timestep_s=0.01, width=32,
+                                       height=24)
+            print(os.environ.get("MUJOCO_GL"), frames.shape, frames.std() > 0)
+        except RenderError as error:
+            print("RenderError", str(error).count(chr(10)), "MUJOCO_GL=egl" in str(error))
         """
     )
     environment = {name: value for name, value in os.environ.items() if name != "MUJOCO_GL"}
-    result = subprocess.run(
-        [sys.executable, "-c", script], cwd=REPO_ROOT, env=environment,
-        capture_output=True, text=True, timeout=120, check=False,
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
-    backend, shape = result.stdout.split(" ", 1)
+    outputs = {}
+    for order in ("pinojax-first", "mujoco-first"):
+        result = subprocess.run(
+            [sys.executable, "-c", script, order], cwd=REPO_ROOT, env=environment,
+            capture_output=True, text=True, timeout=120, check=False,
+        )
+        assert result.returncode == 0, result.stderr[-2000:]
+        outputs[order] = result.stdout.strip()
+    backend, shape = outputs["pinojax-first"].split(" ", 1)
     assert backend in ("egl", "osmesa")
-    assert shape.strip() == "(1, 24, 32, 3) True"
+    assert shape == "(1, 24, 32, 3) True"
+    assert outputs["mujoco-first"] == "RenderError 0 True"
 
 
 # ---------------------------------------------------------------------------------------------

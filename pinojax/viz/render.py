@@ -4,15 +4,9 @@ Rendering runs in native MuJoCo (the C engine), outside any jitted code: give it
 (for an evolved robot, the one compiled from its exported MJCF) and the `qpos` a rollout recorded.
 
 OpenGL backend. `mujoco.Renderer` needs an OpenGL context, and MuJoCo decides which kind from the
-environment variable `MUJOCO_GL`, read once, when `import mujoco` first runs. This module:
-  - respects a `MUJOCO_GL` the user set (`egl` on the GPU machine with NVIDIA's driver, `glfw`
-    on a desktop, `osmesa`, ...);
-  - otherwise probes, at the first render, EGL (Mesa's software rasterizer llvmpipe on a machine
-    without a GPU) and then OSMesa, sets `MUJOCO_GL` to the first that works, and points
-    MuJoCo's renderer at that backend even when `mujoco` was imported earlier (by any module)
-    with no `MUJOCO_GL` set;
-  - raises `RenderError`, one line naming `scripts/install_render_deps.sh`, when none works.
-On Debian, `bash scripts/install_render_deps.sh` installs what EGL needs (add `--osmesa` for the
+environment variable `MUJOCO_GL`, read once, when `import mujoco` first runs; `import pinojax`
+sets it first (`pinojax._gl`: the user's choice, else EGL, else OSMesa). When none works this
+module raises `RenderError`, one line naming `scripts/install_render_deps.sh`. On Debian, `bash scripts/install_render_deps.sh` installs what EGL needs (add `--osmesa` for the
 fallback).
 
 Shapes: `T` recorded timesteps, `nq` generalized positions, `N` rendered frames, `H` x `W`
@@ -21,8 +15,6 @@ pixels.
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import importlib
 import math
 import os
@@ -32,21 +24,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-__all__ = [
-    "RenderError",
-    "filmstrip",
-    "frame_indices",
-    "render_trajectory",
-    "select_gl_backend",
-    "write_video",
-]
+from pinojax import _gl
 
 INSTALL_SCRIPT = "scripts/install_render_deps.sh"
-_HEADLESS_BACKENDS = ("egl", "osmesa")
-_EGL_PLATFORM_DEVICE_EXT = 0x313F
-_MAX_EGL_DEVICES = 32
-
-_selected_backend: str | None = None
 
 
 class RenderError(RuntimeError):
@@ -65,55 +45,6 @@ def _describe(error: BaseException) -> str:
     except Exception:  # noqa: BLE001 - PyOpenGL's EGLError.__str__ can raise
         message = repr(getattr(error, "err", "")) or "no message"
     return f"{type(error).__name__}: {message}".strip()
-
-
-def _egl_works() -> bool:
-    """Whether EGL can open a headless device display, the way `mujoco.egl` does.
-
-    Pure ctypes, so that a failed probe leaves PyOpenGL free to load another platform.
-    """
-    try:
-        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
-    except OSError:
-        return False
-    get_proc_address = egl.eglGetProcAddress
-    get_proc_address.restype = ctypes.c_void_p
-    get_proc_address.argtypes = [ctypes.c_char_p]
-    query_devices_address = get_proc_address(b"eglQueryDevicesEXT")
-    platform_display_address = get_proc_address(b"eglGetPlatformDisplayEXT")
-    if not query_devices_address or not platform_display_address:
-        return False
-    query_devices = ctypes.CFUNCTYPE(
-        ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p), ctypes.POINTER(ctypes.c_int)
-    )(query_devices_address)
-    get_platform_display = ctypes.CFUNCTYPE(
-        ctypes.c_void_p, ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p
-    )(platform_display_address)
-    initialize = egl.eglInitialize
-    initialize.restype = ctypes.c_uint
-    initialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-
-    devices = (ctypes.c_void_p * _MAX_EGL_DEVICES)()
-    num_devices = ctypes.c_int(0)
-    if not query_devices(_MAX_EGL_DEVICES, devices, ctypes.byref(num_devices)):
-        return False
-    for index in range(num_devices.value):
-        display = get_platform_display(_EGL_PLATFORM_DEVICE_EXT, devices[index], None)
-        # Left initialized: mujoco.egl initializes the same display again, which EGL allows.
-        if display and initialize(display, None, None):
-            return True
-    return False
-
-
-def _osmesa_works() -> bool:
-    """Whether libOSMesa (Mesa's off-screen software renderer) can be loaded."""
-    name = ctypes.util.find_library("OSMesa")
-    if name is None:
-        return False
-    try:
-        return hasattr(ctypes.CDLL(name), "OSMesaCreateContextExt")
-    except OSError:
-        return False
 
 
 def _install_hint() -> str:
@@ -136,61 +67,23 @@ def _renderer_class() -> type:
         ) from error
 
 
-def _bind_backend(backend: str) -> None:
-    """Make `mujoco.Renderer` create its contexts with `backend` ('egl' or 'osmesa').
-
-    MuJoCo picks its context class when `import mujoco` runs, from `MUJOCO_GL` as it was then
-    (glfw when unset). Whatever imported mujoco first, point the renderer's module at ours.
-    """
-    try:
-        backend_module = importlib.import_module(f"mujoco.{backend}")
-    except Exception as error:  # ImportError, or PyOpenGL failing to load
-        raise RenderError(
-            f"MUJOCO_GL={backend}: MuJoCo's {backend} module failed to load "
-            f"({_describe(error)}); set MUJOCO_GL={backend} before anything imports mujoco "
-            f"or OpenGL, and {_install_hint()}"
-        ) from error
-    renderer_module = importlib.import_module(_renderer_class().__module__)
-    gl_context = getattr(renderer_module, "gl_context", None)
-    if gl_context is None:
-        raise RenderError(
-            f"this mujoco {mujoco.__version__} hides its GL context choice; "
-            f"set MUJOCO_GL={backend} before importing mujoco"
-        )
-    if getattr(gl_context, "GLContext", None) is not backend_module.GLContext:
-        gl_context.GLContext = backend_module.GLContext
-
-
 def select_gl_backend() -> str:
-    """Choose, once per process, the OpenGL backend for `mujoco.Renderer` and return its name.
-
-    A `MUJOCO_GL` set in the environment is used as it is. Otherwise the first of 'egl', 'osmesa'
-    that works here is chosen and written to `os.environ["MUJOCO_GL"]` (so that subprocesses
-    agree).
+    """The OpenGL backend `mujoco.Renderer` uses: `MUJOCO_GL`, as the user set it or as
+    `import pinojax` chose it (`pinojax._gl`), lower-cased.
 
     Raises:
-      RenderError: neither EGL nor OSMesa works and `MUJOCO_GL` is unset.
+      RenderError: `MUJOCO_GL` is unset: no headless backend works here, or mujoco was imported
+        before pinojax.
     """
-    global _selected_backend
-    if _selected_backend is not None:
-        return _selected_backend
-
-    requested = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if requested:
-        backend = requested
-    else:
-        probes = {"egl": _egl_works, "osmesa": _osmesa_works}
-        backend = next((name for name in _HEADLESS_BACKENDS if probes[name]()), "")
-        if not backend:
-            raise RenderError(
-                f"no headless OpenGL backend works here (tried MUJOCO_GL=egl, osmesa): "
-                f"{_install_hint()}"
-            )
-        os.environ["MUJOCO_GL"] = backend
-    if backend in _HEADLESS_BACKENDS:
-        _bind_backend(backend)
-    _selected_backend = backend
-    return backend
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if backend:
+        return backend
+    if _gl.mujoco_imported_first:
+        raise RenderError("mujoco was imported before pinojax with MUJOCO_GL unset, so its "
+                          "renderer wants a display: set MUJOCO_GL=egl (or osmesa) before "
+                          "importing mujoco, or import pinojax first")
+    raise RenderError(f"no headless OpenGL backend works here (tried EGL and OSMesa): "
+                      f"{_install_hint()}")
 
 
 def _make_renderer(mj_model: mujoco.MjModel, height: int, width: int):
