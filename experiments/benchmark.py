@@ -25,10 +25,8 @@ fit in memory is reported as OOM and the benchmark goes on with the next one.
     python experiments/benchmark.py --sizes 8,100 --episode-s 1.0 --json bench.json
 """
 
-from __future__ import annotations
-
-import argparse
 import dataclasses
+import functools
 import gc
 import json
 import math
@@ -36,18 +34,20 @@ import os
 import platform
 import sys
 import time
+from typing import Annotated, Literal, Optional
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import mujoco.rollout
 import numpy as np
+import tyro
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from mujoco import mjx
 
-from pinojax import morphology, rollout
+from pinojax import cli, morphology, rollout
+from pinojax.config import SimConfig
 from pinojax.io.results import versions
-from pinojax.config import INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.replay import initial_state_native
 from pinojax.robots import BIPED10, Layout, biped10
@@ -65,40 +65,35 @@ NATIVE_BUFFER_BYTES = 256 * 2**20
 # Command line
 # ----------------------------------------------------------------------------------------------
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="benchmark.py",
-        description="Robot-steps per second of MJX on the JAX device and of native MuJoCo on "
-                    "all CPU cores, for several population sizes.")
-    parser.add_argument("--sizes", default=None,
-                        help=f"comma-separated population sizes (default {GPU_SIZES} on GPU, "
-                             f"{CPU_SIZES} otherwise)")
-    parser.add_argument("--episode-s", type=float, default=1.0,
-                        help="simulated seconds per episode (default 1.0)")
-    parser.add_argument("--timestep-s", type=float, default=SimConfig.timestep_s,
-                        help=f"physics timestep in seconds (default {SimConfig.timestep_s})")
-    parser.add_argument("--integrator", default=SimConfig.integrator,
-                        help=f"one of {', '.join(INTEGRATORS)} (default {SimConfig.integrator})")
-    parser.add_argument("--solver-iterations", type=int, default=SimConfig.solver_iterations,
-                        help=f"constraint-solver iterations (default {SimConfig.solver_iterations})")
-    parser.add_argument("--ls-iterations", type=int, default=SimConfig.line_search_iterations,
-                        help="line-search iterations per solver iteration (default "
-                             f"{SimConfig.line_search_iterations})")
-    parser.add_argument("--repeats", type=int, default=3,
-                        help="timed runs per size and engine; the best counts (default 3)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random population")
-    parser.add_argument("--devices", type=int, default=None,
-                        help="shard the population over the first N JAX devices (1-D mesh 'pop')")
-    parser.add_argument("--no-native", action="store_true", help="skip native MuJoCo")
-    parser.add_argument("--native-threads", type=int, default=os.cpu_count() or 1,
-                        help=f"threads of native MuJoCo (default os.cpu_count() = "
-                             f"{os.cpu_count()})")
-    parser.add_argument("--native-controls", choices=("random", "zero"), default="random",
-                        help="open-loop torques of native MuJoCo: uniform random within the "
-                             "torque limit, redrawn every step, or zero (default random)")
-    parser.add_argument("--json", default=None, metavar="PATH",
-                        help="write every number, the device, versions and config to PATH")
-    return parser
+#: The benchmark's simulation: 1 s episodes in which nobody falls or stalls, so every robot
+#: runs the whole episode.
+BENCHMARK_SIM = SimConfig(episode_s=1.0, stall_time_s=1e9, fall_clearance_m=-1e9)
+
+
+@dataclasses.dataclass(frozen=True)
+class Benchmark:
+    """Robot-steps per second of MJX on the JAX device and of native MuJoCo on all CPU cores,
+    for several population sizes. Every simulation setting is a flag."""
+
+    sizes: Optional[str] = None
+    """Comma-separated population sizes (default 8,100,1000,4096,16384 on a GPU, 8,100
+    otherwise)."""
+    sim: Annotated[SimConfig, tyro.conf.arg(name="")] = BENCHMARK_SIM
+    repeats: int = 3
+    """Timed runs per size and engine; the best counts."""
+    seed: int = 0
+    """Seed of the random population."""
+    devices: Optional[int] = None
+    """Shard the population over the first N JAX devices (1-D mesh 'pop')."""
+    no_native: bool = False
+    """Skip native MuJoCo."""
+    native_threads: int = os.cpu_count() or 1
+    """Threads of native MuJoCo (default: os.cpu_count())."""
+    native_controls: Literal["random", "zero"] = "random"
+    """Open-loop torques of native MuJoCo: uniform random within the torque limit, redrawn
+    every step, or zero."""
+    json: Optional[str] = None
+    """Write every number, the device, versions and config to this path."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,54 +116,44 @@ class BenchmarkConfig:
         return self.sim.control_steps * self.sim.control_every
 
 
+def _fail(message: str):
+    cli.fail("benchmark.py", message)
+
+
 def parse_args(argv=None) -> BenchmarkConfig:
     """Parse and validate the command line; bad values exit with a one-line error."""
-    parser = _parser()
-    args = parser.parse_args(argv)
+    args = cli.parse_or_exit(Benchmark, argv, prog="benchmark.py")
 
     sizes_text = args.sizes if args.sizes is not None else (
         GPU_SIZES if jax.default_backend() == "gpu" else CPU_SIZES)
     try:
         sizes = tuple(int(s) for s in sizes_text.split(",") if s.strip())
     except ValueError:
-        parser.error(f"--sizes must be comma-separated integers, got {sizes_text!r}")
+        _fail(f"--sizes must be comma-separated integers, got {sizes_text!r}")
     if not sizes or any(s < 1 for s in sizes):
-        parser.error(f"--sizes must be positive integers, got {sizes_text!r}")
-    for name in ("episode_s", "timestep_s"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            parser.error(f"--{name.replace('_', '-')} must be a positive number, got {value}")
-    if args.timestep_s > args.episode_s:
-        parser.error(f"--timestep-s ({args.timestep_s}) is longer than --episode-s "
-                     f"({args.episode_s})")
-    for name in ("solver_iterations", "ls_iterations", "repeats", "native_threads"):
+        _fail(f"--sizes must be positive integers, got {sizes_text!r}")
+    sim = args.sim
+    if sim.timestep_s > sim.episode_s:
+        _fail(f"--timestep-s ({sim.timestep_s}) is longer than --episode-s ({sim.episode_s})")
+    for name in ("repeats", "native_threads"):
         if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be at least 1, "
+            _fail(f"--{name.replace('_', '-')} must be at least 1, "
                          f"got {getattr(args, name)}")
     if args.devices is not None:
         available = len(jax.devices())
         if args.devices < 1:
-            parser.error(f"--devices must be at least 1, got {args.devices}")
+            _fail(f"--devices must be at least 1, got {args.devices}")
         if args.devices > available:
-            parser.error(f"--devices {args.devices} asked for, but only {available} "
+            _fail(f"--devices {args.devices} asked for, but only {available} "
                          f"{jax.default_backend()} device(s) are available")
         uneven = [s for s in sizes if s % args.devices]
         if uneven:
-            parser.error(f"sizes {uneven} are not divisible by --devices {args.devices}")
+            _fail(f"sizes {uneven} are not divisible by --devices {args.devices}")
     if args.json is not None:
         folder = os.path.dirname(os.path.abspath(args.json))
         if not os.path.isdir(folder):
-            parser.error(f"--json: folder {folder} does not exist")
-    try:
-        sim = SimConfig(
-            timestep_s=args.timestep_s, integrator=args.integrator, episode_s=args.episode_s,
-            chunk_s=min(SimConfig.chunk_s, args.episode_s),
-            solver_iterations=args.solver_iterations,
-            line_search_iterations=args.ls_iterations,
-            # Nobody falls or stalls: every robot runs the whole episode.
-            stall_time_s=1e9, fall_clearance_m=-1e9)
-    except ValueError as error:
-        parser.error(str(error))
+            _fail(f"--json: folder {folder} does not exist")
+    sim = dataclasses.replace(sim, chunk_s=min(sim.chunk_s, sim.episode_s))
     return BenchmarkConfig(
         sizes=sizes, sim=sim, repeats=args.repeats, seed=args.seed, devices=args.devices,
         native=not args.no_native, native_threads=args.native_threads,
@@ -241,7 +226,7 @@ class Setup:
     mj_model: mujoco.MjModel
     model: mjx.Model
     layout: Layout
-    index: morphology.MorphologyIndex
+    index: object
     controller: object
     spec: biped10.Biped10Spec
 
@@ -250,7 +235,7 @@ def make_setup(sim: SimConfig) -> Setup:
     mj_model = BIPED10.compile()
     layout = Layout.from_model(BIPED10, mj_model)
     return Setup(mj_model=mj_model, model=rollout.configure(mj_model, sim), layout=layout,
-                 index=morphology.MorphologyIndex.from_model(mj_model),
+                 index=BIPED10.morphology_index(mj_model),
                  controller=cpg_walker.make(layout.joint_low, layout.joint_high),
                  spec=BIPED10.spec)
 
@@ -264,8 +249,8 @@ def build_models(setup: Setup, lengths: jax.Array):
     static = {}
 
     def build(lengths):
-        models, static["in_axes"] = morphology.build_models(setup.model, setup.index, lengths,
-                                                            setup.spec)
+        edit = functools.partial(BIPED10.edit_fields, setup.model, setup.index)
+        models, static["in_axes"] = morphology.build_models(setup.model, edit, lengths)
         return models
 
     models = jax.block_until_ready(jax.jit(build)(lengths))
@@ -353,7 +338,7 @@ def benchmark_native(setup: Setup, config: BenchmarkConfig, population_size: int
 
     # Models: the first few morphologies, compiled from MJCF, cycled over the population.
     distinct = min(population_size, NATIVE_MORPHOLOGIES)
-    compiled = [rollout.with_options(morphology.compiled_model(lengths[k], setup.spec), sim)
+    compiled = [rollout.with_options(BIPED10.compile(lengths[k]), sim)
                 for k in range(distinct)]
     models = [compiled[i % distinct] for i in range(population_size)]
 

@@ -31,7 +31,7 @@ def main(argv=None) -> int:
 
     import jax
 
-    from pinojax import cli, runner
+    from pinojax import cli, problems, runner
     if args.cache:
         cli.enable_compile_cache(args.cache)  # before anything is compiled
     from pinojax.io.results import versions
@@ -44,10 +44,8 @@ def main(argv=None) -> int:
             config.ga, population_size=args.pop))
     except ValueError as error:
         parser.error(str(error))
-    problem = runner.problem_for(config.sim, config.robot)
-    _, seconds = runner.compiled_step(config.sim, config.robot, config.objective,
-                                      config.ga.population_size, config.seeds,
-                                      config.ga.num_elites, problem.genome.size)
+    problem = problems.make(config)
+    _, seconds = runner.compiled_step(problem, config.ga, config.seeds)
     result = {"preset": args.preset, "population": args.pop, "seeds": args.seeds,
               "cache": args.cache, "xla_flags": os.environ.get("XLA_FLAGS", ""),
               "device": str(jax.devices()[0].device_kind), "trace_s": seconds.trace_s,

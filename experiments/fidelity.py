@@ -14,49 +14,59 @@ and reports, per candidate, the relative error of the distance walked (eq. 10) a
 reference, robot by robot: the median, the 90th percentile, the largest, the error of the
 robot that walks farthest under the candidate, and the share of robots within 5%.
 
-    python experiments/fidelity.py runs/paper --top 32 \
-        --candidates euler:0.001:4:8,euler:0.002:1:4 --json fidelity.json
+    python experiments/fidelity.py runs/paper --top 32 --json fidelity.json \
+        --candidates solver_iterations=4,line_search_iterations=8 timestep_s=0.002
 
-A candidate is `integrator:timestep_s:solver_iterations:line_search_iterations`; the rest of
-the simulation setting (episode length, fall and stall rules) is the run's own.
+A candidate is a comma-separated list of `field=value` of `pinojax.config.SimConfig` (any
+field); the rest of the simulation setting (episode length, fall and stall rules) is the
+run's own, with the controller at every physics step.
 """
 
-from __future__ import annotations
-
-import argparse
 import dataclasses
 import functools
 import json
 import sys
 import time
+import typing
 from pathlib import Path
+from typing import Optional
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+import tyro
 
-from pinojax import replay, runner, show
-from pinojax.config import INTEGRATORS, SimConfig
-from pinojax.io.checkpoint import Checkpointer, CheckpointError
+from pinojax import cli, replay, runner, show
+from pinojax.config import RunConfig, SimConfig
+from pinojax.io.checkpoint import Checkpointer
+from pinojax.problems import coevolution
 
 TOLERANCE = 0.05  # relative distance error a fast setting may make
-DEFAULT_CANDIDATES = "euler:0.001:1:4,euler:0.001:4:8,euler:0.002:1:4"
+DEFAULT_CANDIDATES = ("integrator=euler,timestep_s=0.001,solver_iterations=1,"
+                      "line_search_iterations=4",
+                      "integrator=euler,timestep_s=0.001,solver_iterations=4,"
+                      "line_search_iterations=8",
+                      "integrator=euler,timestep_s=0.002,solver_iterations=1,"
+                      "line_search_iterations=4")
 
 
 def parse_candidate(text: str, base: SimConfig) -> SimConfig:
-    """`integrator:timestep_s:iterations:ls_iterations` on top of `base`; ValueError if bad."""
-    parts = text.split(":")
-    if len(parts) != 4:
-        raise ValueError(f"candidate {text!r} is not integrator:timestep_s:iterations:"
-                         f"ls_iterations")
-    integrator, timestep, iterations, ls = parts
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"candidate {text!r}: unknown integrator {integrator!r}; choose one "
-                         f"of {', '.join(INTEGRATORS)}")
+    """`field=value,...` (fields of SimConfig) on top of `base`, the controller at every
+    physics step unless `control_every` is given; a one-line ValueError if bad."""
+    types = typing.get_type_hints(SimConfig)
+    changes = {"control_every": 1}
+    for part in filter(None, text.split(",")):
+        name, _, value = part.partition("=")
+        if name not in types or not value:
+            raise ValueError(f"candidate {text!r}: {part!r} is not field=value of a simulation "
+                             f"setting ({', '.join(types)})")
+        kind = types[name]
+        try:
+            changes[name] = kind(value)
+        except ValueError:
+            raise ValueError(f"candidate {text!r}: {name} must be a {kind.__name__}") from None
     try:
-        return dataclasses.replace(base, integrator=integrator, timestep_s=float(timestep),
-                                   control_every=1, solver_iterations=int(iterations),
-                                   line_search_iterations=int(ls))
+        return dataclasses.replace(base, **changes)
     except ValueError as error:
         raise ValueError(f"candidate {text!r}: {error}") from None
 
@@ -66,11 +76,11 @@ def label(sim: SimConfig) -> str:
             f"{sim.line_search_iterations} it")
 
 
-def latest_population(run_dir: Path, config: runner.RunConfig) -> tuple[int, np.ndarray]:
+def latest_population(run_dir: Path, config: RunConfig) -> tuple[int, np.ndarray]:
     """(generation, genes (P, G)) of the first seed's population in the run's latest good
     checkpoint."""
-    problem = runner.problem_for(config.sim, config.robot)
-    metadata = config.fingerprint(problem.genome.fingerprint())
+    problem = coevolution.make(config)
+    metadata = config.fingerprint(problem.fingerprint())
     template = runner.initial_state(config, problem)
     with Checkpointer(run_dir, metadata) as checkpointer:
         generation, state = checkpointer.restore(template)
@@ -78,27 +88,26 @@ def latest_population(run_dir: Path, config: runner.RunConfig) -> tuple[int, np.
 
 
 @functools.cache
-def _evaluate(sim: SimConfig, robot: str):
-    return jax.jit(runner.problem_for(sim, robot).evaluate)
+def _evaluate(sim: SimConfig):
+    return jax.jit(coevolution.problem_for(sim).evaluate)
 
 
-def mjx_distances(genes: np.ndarray, sim: SimConfig, robot: str) -> dict:
-    """Distance, time alive and fall flag of each genome in MJX under `sim` (float32)."""
+def mjx_distances(genes: np.ndarray, sim: SimConfig) -> dict:
+    """Distance, time alive and fall flag of each genome in MJX under `sim` (float32), unpushed."""
     t0 = time.perf_counter()
-    metrics = jax.device_get(_evaluate(sim, robot)(jnp.asarray(genes, jnp.float32)))
+    metrics = jax.device_get(_evaluate(sim)(jnp.asarray(genes, jnp.float32)))
     return {"distance_m": np.asarray(metrics.distance_m, np.float64),
             "time_alive_s": np.asarray(metrics.time_alive_s, np.float64),
             "fell": np.asarray(metrics.fell), "diverged": np.asarray(metrics.diverged),
             "wall_s": time.perf_counter() - t0}
 
 
-def native_distances(genes: np.ndarray, sim: SimConfig, robot: str, tolerance: float) -> dict:
+def native_distances(genes: np.ndarray, sim: SimConfig, tolerance: float) -> dict:
     """The same numbers from the C engine (float64) under `sim`, solver tolerance `tolerance`."""
     out = {"distance_m": [], "time_alive_s": [], "fell": [], "diverged": []}
     t0 = time.perf_counter()
     for g in genes:
-        _, metrics = show.replay_genome(g, sim, robot=robot, until_stopped=True,
-                                        tolerance=tolerance)
+        _, metrics = show.replay_genome(g, sim, until_stopped=True, tolerance=tolerance)
         summary = replay.native_summary(metrics, sim)
         for key, values in out.items():
             values.append(summary[key])
@@ -119,42 +128,51 @@ def compare(candidate: dict, reference: dict) -> dict:
             "per_robot": error.tolist()}
 
 
-def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(prog="fidelity.py", description=__doc__.split("\n")[0])
-    parser.add_argument("run", help="a run folder with checkpoints")
-    parser.add_argument("--top", type=int, default=32,
-                        help="robots compared: those that walk farthest under the run's setting")
-    parser.add_argument("--candidates", default=DEFAULT_CANDIDATES,
-                        help="comma-separated integrator:timestep_s:iterations:ls_iterations "
-                             f"(default {DEFAULT_CANDIDATES})")
-    parser.add_argument("--episode-s", type=float, default=None,
-                        help="episode length [s] (default: the run's)")
-    parser.add_argument("--ref-iterations", type=int, default=100,
-                        help="Newton iterations of the reference (default 100)")
-    parser.add_argument("--ref-ls-iterations", type=int, default=50,
-                        help="line-search iterations of the reference (default 50)")
-    parser.add_argument("--ref-tolerance", type=float, default=1e-10,
-                        help="solver tolerance of the reference (default 1e-10)")
-    parser.add_argument("--json", default=None, metavar="PATH", help="write every number here")
-    args = parser.parse_args(argv)
-    for name in ("top", "ref_iterations", "ref_ls_iterations"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be at least 1, got "
-                         f"{getattr(args, name)}")
-    if not args.ref_tolerance > 0:
-        parser.error(f"--ref-tolerance must be positive, got {args.ref_tolerance}")
+@dataclasses.dataclass(frozen=True)
+class Fidelity:
+    """Distances of a run's evolved robots under fast simulation settings against a converged
+    native reference."""
 
+    run: tyro.conf.Positional[Path]
+    """A run folder with checkpoints."""
+    top: int = 32
+    """Robots compared: those that walk farthest under the run's setting."""
+    candidates: tuple[str, ...] = DEFAULT_CANDIDATES
+    """Settings to compare, each `field=value,...` of the simulation settings (see --help of
+    coevolve for the fields), on top of the run's."""
+    episode_s: Optional[float] = None
+    """Episode length [s] (default: the run's)."""
+    ref_iterations: int = 100
+    """Newton iterations of the reference."""
+    ref_ls_iterations: int = 50
+    """Line-search iterations of the reference."""
+    ref_tolerance: float = 1e-10
+    """Solver tolerance of the reference."""
+    json: Optional[Path] = None
+    """Write every number here."""
+
+    def __post_init__(self):
+        for name in ("top", "ref_iterations", "ref_ls_iterations"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got "
+                                 f"{getattr(self, name)}")
+        if not self.ref_tolerance > 0:
+            raise ValueError(f"--ref-tolerance must be positive, got {self.ref_tolerance}")
+
+
+def main(argv=None) -> dict:
+    args = cli.parse_or_exit(Fidelity, argv, prog="fidelity.py")
     run_dir = Path(args.run)
     try:
         config = runner.load_config(run_dir)
         base = config.sim if args.episode_s is None else dataclasses.replace(
             config.sim, episode_s=args.episode_s)
-        candidates = [parse_candidate(c, base) for c in args.candidates.split(",") if c]
+        candidates = [parse_candidate(c, base) for c in args.candidates]
         generation, population = latest_population(run_dir, config)
-    except (CheckpointError, ValueError) as error:
-        parser.exit(2, f"fidelity.py: error: {error}\n")
+    except ValueError as error:
+        cli.fail("fidelity.py", str(error))
 
-    own = mjx_distances(population, base, config.robot)
+    own = mjx_distances(population, base)
     order = np.argsort(-own["distance_m"])[:args.top]
     genes = population[order]
     reference_sim = dataclasses.replace(
@@ -162,7 +180,7 @@ def main(argv=None) -> dict:
         solver_iterations=args.ref_iterations, line_search_iterations=args.ref_ls_iterations)
     print(f"{run_dir}: generation {generation}, top {len(genes)} of {len(population)} robots "
           f"by distance under {label(base)} (best {own['distance_m'][order[0]]:.3f} m)")
-    reference = native_distances(genes, reference_sim, config.robot, args.ref_tolerance)
+    reference = native_distances(genes, reference_sim, args.ref_tolerance)
     print(f"reference: native rk4 0.2 ms, control 1 ms, {args.ref_iterations}/"
           f"{args.ref_ls_iterations} it, tolerance {args.ref_tolerance:g}, float64 "
           f"({reference['wall_s']:.0f} s); distances {np.min(reference['distance_m']):.3f}.."
@@ -170,7 +188,7 @@ def main(argv=None) -> dict:
     # Is the reference converged? The same at half its timestep (control still at 1 ms).
     finer_sim = dataclasses.replace(reference_sim, timestep_s=reference_sim.timestep_s / 2,
                                     control_every=2 * reference_sim.control_every)
-    finer = native_distances(genes, finer_sim, config.robot, args.ref_tolerance)
+    finer = native_distances(genes, finer_sim, args.ref_tolerance)
     self_check = compare(finer, reference)
     print(f"reference at 0.1 ms against 0.2 ms: median {self_check['median']:.2%}, max "
           f"{self_check['max']:.2%}")
@@ -180,7 +198,7 @@ def main(argv=None) -> dict:
     print(header)
     rows = []
     for sim in candidates:
-        result = mjx_distances(genes, sim, config.robot)
+        result = mjx_distances(genes, sim)
         stats = compare(result, reference)
         rows.append({"sim": dataclasses.asdict(sim), "label": label(sim), **stats,
                      "distance_m": result["distance_m"].tolist()})

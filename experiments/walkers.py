@@ -23,7 +23,7 @@ import numpy as np
 
 from pinojax import gait, replay, show
 from pinojax.io.checkpoint import CheckpointError
-from pinojax.robots import Layout, get
+from pinojax.robots import BIPED10, Layout
 
 PAPER_LENGTHS_M = {"upper_body": 0.667, "thigh": 0.1309, "shank": 0.0726}
 
@@ -31,7 +31,7 @@ PAPER_LENGTHS_M = {"upper_body": 0.667, "thigh": 0.1309, "shank": 0.0726}
 def check_from_qpos(run: show.Run) -> dict:
     """The gait of the recorded episode, from its qpos only (C-engine kinematics)."""
     model, sim = run.mj_model, run.config.sim
-    layout = Layout.from_model(get(run.config.robot), model)
+    layout = Layout.from_model(BIPED10, model)
     data = mujoco.MjData(model)
     counter = gait.start_counter()
     com, first_stop = [], None

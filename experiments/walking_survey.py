@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pinojax import gait, objectives
-from pinojax.coevolution import LAYOUT, CoevolutionProblem
+from pinojax.problems.coevolution import LAYOUT, CoevolutionProblem
 from pinojax.config import SimConfig
 
 

@@ -6,84 +6,113 @@
     python -m pinojax show runs/paper
 """
 
-from __future__ import annotations
-
 import argparse
+import contextlib
 import dataclasses
+import io
 import os
+import re
 import sys
 from datetime import datetime
 from pathlib import Path
+from typing import Annotated, Literal, NoReturn, Optional
 
-from pinojax.config import INTEGRATORS
+import tyro
 
-# flag -> (section, field, type, help)
-_RUN_FLAGS = {
-    "--pop": ("ga", "population_size", int, "genomes per generation (>= 2)"),
-    "--generations": ("ga", "generations", int, "generations to run; with --resume, the total"),
-    "--crossover-rate": ("ga", "crossover_rate", float, "probability of BLX-alpha crossover, [0, 1]"),
-    "--mutation-rate": ("ga", "mutation_rate", float, "per-gene mutation probability, [0, 1]"),
-    "--mutation-scale": ("ga", "mutation_scale", float, "std of a mutation in gene units (paper: 0.1)"),
-    "--blx-alpha": ("ga", "blx_alpha", float, "BLX-alpha interval extension (paper: 0.05)"),
-    "--elites": ("ga", "num_elites", int, "genomes copied unchanged to the next generation"),
-    "--timestep-s": ("sim", "timestep_s", float, "physics timestep [s]"),
-    "--integrator": ("sim", "integrator", str, f"one of {', '.join(INTEGRATORS)}"),
-    "--episode-s": ("sim", "episode_s", float, "episode length [s]"),
-    "--control-every": ("sim", "control_every", int, "physics steps per controller update"),
-    "--solver-iterations": ("sim", "solver_iterations", int, "constraint solver iterations"),
-    "--ls-iterations": ("sim", "line_search_iterations", int, "solver line-search iterations"),
-    "--objective": (None, "objective", str, "walk (default: eq. 10 while upright), distance (eq. 10), forward, efficiency, stability, pino"),
-    "--seed": (None, "seed", int, "random seed of the run"),
-    "--seeds": (None, "seeds", int, "independent evolutions run together (seed, seed+1, ...)"),
-    "--checkpoint-every": (None, "checkpoint_every", int, "generations between checkpoints"),
-    "--devices": (None, "devices", int, "shard the population over this many JAX devices"),
-    "--initial-population": (None, "initial_population", str,
-                             "start from the genomes of this population.json (e.g. "
-                             "experiments/results/walkers/population.json) instead of random ones"),
-}
+from pinojax.config import PRESETS, RunConfig
+
+#: How every command line here is generated from the config dataclasses: nested fields keep
+#: their own names (--timestep-s, not --sim.timestep-s), a bool default False is one flag.
+TYRO_CONFIG = (tyro.conf.OmitArgPrefixes, tyro.conf.FlagCreatePairsOff)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+def _fields_of_run(config: RunConfig) -> dict:
+    """The run's settings as {dotted field: value}, e.g. {"ga.population_size": 100}."""
+    flat = {}
+    for name, value in dataclasses.asdict(config).items():
+        if isinstance(value, dict):
+            flat.update({f"{name}.{k}": v for k, v in value.items()})
+        else:
+            flat[name] = value
+    return flat
 
 
-def coevolve_parser() -> argparse.ArgumentParser:
-    from pinojax.runner import PRESETS
+@dataclasses.dataclass(frozen=True)
+class Coevolve:
+    """Evolve a problem's genomes: by default co-evolve the body and the neural-oscillator
+    controller of the paper's biped (experiment B). Every field of the run's configuration is a
+    flag; --preset picks the config they change."""
 
-    parser = _Parser(prog="coevolve", description="Co-evolve the morphology and the "
-                     "neural-oscillator controller of the paper's biped (experiment B).")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="default",
-                        help="paper: table 2 and RK4 at 0.2 ms; default: table 2 GA with Euler at "
-                        "1 ms; quick: a few minutes on a laptop CPU (default: %(default)s)")
-    for flag, (_, _, kind, help_text) in _RUN_FLAGS.items():
-        parser.add_argument(flag, type=kind, default=None, help=help_text)
-    parser.add_argument("--out", type=Path, default=None,
-                        help="run folder (default: runs/<timestamp>)")
-    parser.add_argument("--resume", type=Path, default=None, metavar="DIR",
-                        help="continue the run in DIR up to --generations")
-    parser.add_argument("--describe-genome", action="store_true",
-                        help="print the genome layout and exit")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--no-render", action="store_true",
-                        help="skip the video, filmstrip and joint plot at the end")
-    cluster = parser.add_argument_group(
-        "several processes (jax.distributed; see the README)",
-        "Start one process per host (or per GPU), all with the same flags and a --out on a "
-        "shared filesystem; --devices then counts the devices of all processes.")
-    cluster.add_argument("--distributed", action="store_true",
-                         help="join a multi-process run; without the three flags below, JAX "
-                              "reads them from SLURM or Open MPI")
-    cluster.add_argument("--coordinator", default=None, metavar="HOST:PORT",
-                         help="address of process 0 (implies --distributed)")
-    cluster.add_argument("--num-processes", type=int, default=None,
-                         help="processes in the run (implies --distributed)")
-    cluster.add_argument("--process-id", type=int, default=None,
-                         help="this process's index, 0 .. N-1 (implies --distributed)")
-    parser.add_argument("--no-compile-cache", action="store_true",
-                        help=f"do not keep compiled programs in {DEFAULT_COMPILE_CACHE} (or "
-                             "$JAX_COMPILATION_CACHE_DIR) for the next run")
-    return parser
+    config: Annotated[RunConfig, tyro.conf.arg(name="")] = RunConfig()
+    preset: Literal[tuple(PRESETS)] = "default"  # type: ignore[valid-type]
+    """Named config to start from: paper (table 2, RK4 at 0.2 ms), default (table 2 GA, Euler
+    at 1 ms) or quick (a few minutes on a laptop CPU)."""
+    out: Optional[Path] = None
+    """Run folder (default: runs/<timestamp>)."""
+    resume: Optional[Path] = None
+    """Continue the run in this folder up to --generations (other settings are the run's)."""
+    describe_genome: bool = False
+    """Print the problem's genome layout and exit."""
+    no_progress: bool = False
+    """No progress bar."""
+    no_render: bool = False
+    """Skip what the problem shows at the end (the biped's video, filmstrip and joint plot)."""
+    no_compile_cache: bool = False
+    """Do not keep compiled programs in ~/.cache/pinojax/xla (or $JAX_COMPILATION_CACHE_DIR)."""
+    distributed: bool = False
+    """Join a multi-process run (jax.distributed); without the three flags below, JAX reads
+    them from SLURM or Open MPI. Start one process per host (or GPU), all with the same flags
+    and an --out on a shared filesystem; --devices then counts the devices of all processes."""
+    coordinator: Optional[str] = None
+    """Address HOST:PORT of process 0 (implies --distributed)."""
+    num_processes: Optional[int] = None
+    """Processes in the run (implies --distributed)."""
+    process_id: Optional[int] = None
+    """This process's index, 0 .. N-1 (implies --distributed)."""
+
+
+class UsageError(Exception):
+    """A command line that cannot be parsed; the message is one line."""
+
+
+def _one_line(text: str) -> str:
+    """tyro's boxed error message as one line: the box's first paragraph."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", text)
+    parts = []
+    for line in text.splitlines()[1:]:  # the first line is the box's title
+        inner = line.strip().strip("│").strip()
+        if not inner.strip("─╰╯ "):  # a rule or the bottom of the box
+            break
+        parts.append(inner)
+    return " ".join(parts) or text.strip()
+
+
+def parse(cls, argv, *, default=None, prog: str):
+    """`argv` parsed by tyro into `cls` (a dataclass of settings). --help prints the help and
+    exits 0; a bad command line raises UsageError with tyro's message on one line."""
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            return tyro.cli(cls, args=argv, default=default, prog=prog, config=TYRO_CONFIG)
+    except SystemExit as exit_:
+        if exit_.code in (0, None):
+            raise
+        raise UsageError(_one_line(captured.getvalue())) from None
+
+
+def fail(prog: str, message: str) -> NoReturn:
+    """Print `prog: error: message` (one line) to stderr and exit with status 2."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def parse_or_exit(cls, argv=None, *, prog: str, default=None):
+    """`parse` of `argv` (default: sys.argv[1:]), exiting with status 2 and one line if bad."""
+    try:
+        return parse(cls, sys.argv[1:] if argv is None else list(argv), default=default,
+                     prog=prog)
+    except UsageError as error:
+        fail(prog, str(error))
 
 
 #: Where compiled XLA programs are kept between runs, unless $JAX_COMPILATION_CACHE_DIR says.
@@ -125,27 +154,46 @@ def init_distributed(coordinator: str | None = None, num_processes: int | None =
         raise ValueError(f"cannot join the multi-process run: {message[:300]}") from None
 
 
-def _config_from_args(args):
-    from pinojax.runner import PRESETS
+def parse_coevolve(argv) -> Coevolve:
+    """The coevolve command line: --preset NAME picks the config, the other flags change it."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--preset", default="default")
+    known, _ = pre.parse_known_args(argv)
+    default = Coevolve(config=PRESETS.get(known.preset, PRESETS["default"]))
+    return parse(Coevolve, argv, default=default, prog="coevolve")
 
-    config = PRESETS[args.preset]
-    sections = {"ga": {}, "sim": {}, None: {}}
-    for flag, (section, field, _, _) in _RUN_FLAGS.items():
-        value = getattr(args, flag[2:].replace("-", "_"))
-        if value is not None:
-            sections[section][field] = value
-    return dataclasses.replace(
-        config, ga=dataclasses.replace(config.ga, **sections["ga"]),
-        sim=dataclasses.replace(config.sim, **sections["sim"]), **sections[None])
+
+#: What --resume lets a command line change: how far the run goes and where it runs.
+RESUMABLE = ("generations", "devices")
+
+
+def _resumed_config(args: Coevolve) -> RunConfig:
+    """The config saved in the folder to resume, with the flags that may change applied.
+
+    A flag is given when its value differs from the default; given settings other than
+    `RESUMABLE` must equal the run's own."""
+    saved = RunConfig.load(args.resume)
+    given = {name: value for name, value in _fields_of_run(args.config).items()
+             if value != _fields_of_run(PRESETS["default"])[name]}
+    own = _fields_of_run(saved)
+    refused = [name for name, value in given.items()
+               if name not in RESUMABLE and value != own[name]]
+    refused = [f"--{n.split('.')[-1].replace('_', '-')}" for n in refused]
+    refused += ["--out"] * (args.out is not None) + ["--preset"] * (args.preset != "default")
+    if refused:
+        raise UsageError(f"{', '.join(refused)} cannot be changed when resuming (only "
+                         f"{', '.join('--' + n for n in RESUMABLE)})")
+    return dataclasses.replace(saved, **{n: v for n, v in given.items() if n in RESUMABLE})
 
 
 def coevolve_main(argv=None) -> int:
-    parser = coevolve_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prog = "coevolve"
     try:
+        args = parse_coevolve(argv)
         if args.describe_genome:
-            from pinojax.coevolution import LAYOUT
-            print(LAYOUT.describe())
+            from pinojax import problems
+            print(problems.make(args.config).genome.describe())
             return 0
         cluster = (args.coordinator, args.num_processes, args.process_id)
         if args.distributed or any(value is not None for value in cluster):
@@ -155,27 +203,17 @@ def coevolve_main(argv=None) -> int:
         from pinojax import runner
 
         if args.resume is not None:
-            given = [f for f in _RUN_FLAGS if f not in ("--generations", "--devices")
-                     and getattr(args, f[2:].replace("-", "_")) is not None]
-            if given or args.out is not None:
-                parser.error(f"{', '.join(given + (['--out'] if args.out else []))} cannot be "
-                             "changed when resuming (only --generations)")
-            config = runner.load_config(args.resume)
-            if args.generations is not None:
-                config = dataclasses.replace(
-                    config, ga=dataclasses.replace(config.ga, generations=args.generations))
-            if args.devices is not None:
-                config = dataclasses.replace(config, devices=args.devices)
-            out = args.resume
+            config, out = _resumed_config(args), args.resume
         else:
-            config = _config_from_args(args)
+            config = args.config
             out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
         folder = runner.run(config, out, resume=args.resume is not None,
                             progress=not args.no_progress, render=not args.no_render)
-    except (ValueError, FileExistsError, PermissionError, OSError) as error:
-        parser.exit(2, f"{parser.prog}: error: {error}\n")
+    except (UsageError, ValueError, OSError) as error:
+        fail(prog, str(error))
     except KeyboardInterrupt:
-        parser.exit(130, "interrupted\n")
+        print("interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
     import jax
 
     if jax.process_index() == 0:
@@ -187,6 +225,10 @@ def _print_summary(folder: Path) -> None:
     from pinojax.io import results
 
     best = results.load_best(folder)
+    if "episode" not in best:  # a problem other than a robot's: its best score
+        print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
+        print(f"results in {folder}")
+        return
     lengths = ", ".join(f"{k} {v:.4f} m" for k, v in best["lengths_m"].items())
     ep = best["episode"]
     print(f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); {lengths}; "
@@ -199,22 +241,29 @@ def _print_summary(folder: Path) -> None:
     print(f"results in {folder}")
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def main(argv=None) -> int:
-    """`python -m pinojax show RUN_DIR` and friends."""
+    """`python -m pinojax show RUN_DIR` and `python -m pinojax coevolve ...`."""
     argv = sys.argv[1:] if argv is None else argv
     parser = _Parser(prog="pinojax", description="pinojax tools")
     sub = parser.add_subparsers(dest="command", required=True)
-    show = sub.add_parser("show", help="video, filmstrip, joint plot and native replay of a run")
+    show = sub.add_parser("show", help="what the run's problem shows of it (for the biped: "
+                          "video, filmstrip, joint plot and native replay)")
     show.add_argument("run_dir", type=Path)
     show.add_argument("--no-video", action="store_true")
-    sub.add_parser("coevolve", help="run the co-evolution (same flags as experiments/coevolve.py)",
+    sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
     args = parser.parse_args(argv)
-    from pinojax import show as show_module
+    from pinojax import problems
     try:
-        show_module.show(args.run_dir, video=not args.no_video)
+        config = RunConfig.load(args.run_dir)
+        problems.make(config).show(args.run_dir, video=not args.no_video, log=print)
     except (ValueError, OSError) as error:
         parser.exit(2, f"pinojax: error: {error}\n")
     return 0

@@ -1,12 +1,27 @@
-"""Configuration: frozen dataclasses for everything that fixes shapes or compiled code.
+"""Every setting of a run, declared once: frozen dataclasses with units and help in docstrings.
 
-Values that may change between genomes or be swept (GA rates, controller parameters) are traced
-arrays elsewhere; what is here is static: changing it recompiles.
+`SimConfig` (how an episode is simulated), `GAConfig` (the genetic algorithm) and `RunConfig`
+(a whole run: problem, objectives, seeds, checkpoints) are what config.json holds, what the
+command lines are generated from (`pinojax.cli`, by tyro, which reads the field docstrings) and,
+for `SimConfig`, what an exported robot.xml records. A new setting is one field here.
+
+`GAConfig` is also the GA's parameter object: it is a pytree whose rates are traced data (so a
+batch of configs vmaps as a sweep) and whose sizes and scheme names are static.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
+from typing import Annotated
+
+import jax
+import tyro
+
+def _aliases(*names):
+    """A field's extra command-line spellings, besides the one generated from its name."""
+    return tyro.conf.arg(aliases=names)
 
 #: Integrator names here -> their spelling in MJCF (`<option integrator=...>`).
 MJCF_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}
@@ -31,11 +46,12 @@ class SimConfig:
     """Constraint-solver (Newton) iterations per step. One is the measured choice: evolved
     robots walk as far (within 5%, median) as in a converged reference, at a third of the cost
     of four (experiments/PERF.md)."""
-    line_search_iterations: int = 4
+    line_search_iterations: Annotated[int, _aliases("--ls-iterations")] = 4
     """Line-search iterations per solver iteration."""
     stall_time_s: float = 0.5
     """A robot whose centre of mass stays within `stall_distance_m` this long has stalled."""
     stall_distance_m: float = 0.01
+    """... the stall clock restarts whenever the centre of mass has moved this far [m]."""
     fall_clearance_m: float = 0.001
     """A part other than the feet closer than this to the floor counts as touching it."""
     initial_penetration_m: float = 0.0003
@@ -64,7 +80,9 @@ class SimConfig:
     random time between the two fractions of the episode below. 0: no pushes. Recorded and
     replayed episodes are not pushed."""
     push_earliest_fraction: float = 0.3
+    """Earliest time of the push, as a fraction of the episode."""
     push_latest_fraction: float = 0.8
+    """Latest time of the push, as a fraction of the episode."""
     walk_pace_m_s: float = 0.1
     """The walk objective credits forward distance up to this mean speed over the episode
     [m/s]: a faster gait scores no more, so lasting the episode is what pays."""
@@ -106,3 +124,150 @@ SIM_PRESETS = {
     # Short episodes at a coarse step, for tests and looks (too short for walking to count).
     "short": SimConfig(timestep_s=0.002, episode_s=2.0),
 }
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class GAConfig:
+    """The genetic algorithm (table 2 of the paper unless noted), and its parameter object.
+
+    The rates are traced data; the sizes and the selection scheme are static (changing them
+    recompiles the generation step).
+    """
+
+    population_size: Annotated[int, _aliases("--pop")] = dataclasses.field(
+        default=100, metadata=dict(static=True))
+    """Genomes per generation P."""
+    num_elites: Annotated[int, _aliases("--elites")] = dataclasses.field(
+        default=2, metadata=dict(static=True))
+    """Best genomes copied unchanged into the next generation (the paper's elitism)."""
+    selection: str = dataclasses.field(default="roulette", metadata=dict(static=True))
+    """How parents are drawn (`pinojax.ga.selection`): roulette (fitness-proportional, the
+    paper's) or tournament."""
+    tournament_size: int = dataclasses.field(default=2, metadata=dict(static=True))
+    """Genomes per tournament (tournament selection only)."""
+    crossover_rate: float = 0.8
+    """Probability that a child is a BLX-alpha cross of two parents (else a parent's copy)."""
+    mutation_rate: float = 0.05
+    """Per-gene probability of a Gaussian mutation."""
+    mutation_scale: float = 0.1
+    """Standard deviation of a mutation, in gene units (eq. 9: N(0,1)/10)."""
+    blx_alpha: float = 0.05
+    """BLX-alpha extension of the parents' interval beyond each parent (eq. 7-8)."""
+
+    def __post_init__(self):
+        if isinstance(self.population_size, int) and self.population_size < 2:
+            raise ValueError(f"population size must be at least 2, got {self.population_size}")
+        if not 0 <= self.num_elites < self.population_size:
+            raise ValueError(f"elites must be in [0, population size), got {self.num_elites}")
+        if self.tournament_size < 1:
+            raise ValueError(f"tournament size must be at least 1, got {self.tournament_size}")
+        for name in ("crossover_rate", "mutation_rate"):
+            value = getattr(self, name)
+            if isinstance(value, (int, float)) and not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name.replace('_', ' ')} must be in [0, 1], got {value}")
+        for name in ("mutation_scale", "blx_alpha"):
+            value = getattr(self, name)
+            if isinstance(value, (int, float)) and value < 0:
+                raise ValueError(f"{name.replace('_', ' ')} must be non-negative, got {value}")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """Everything that defines a run; saved as config.json in the run folder."""
+
+    problem: str = "coevolution"
+    """What is evolved (`pinojax.problems`): coevolution (the paper's biped, body and
+    controller together), or module:function of a problem factory of your own."""
+    objectives: Annotated[tuple[str, ...], _aliases("--objective")] = ("walk",)
+    """Fitness, one or more of the problem's objectives, the first one ranks the best genome.
+    Co-evolution: walk (eq. 10 while upright, the default), distance (eq. 10), forward,
+    efficiency (eq. 12), stability (eq. 13) or pino (eq. 2)."""
+    generations: int = 300
+    """Generations to run (with --resume: the total to reach)."""
+    ga: GAConfig = GAConfig()
+    sim: SimConfig = SimConfig()
+    seed: int = 0
+    """Random seed of the run (of its first seed, with --seeds)."""
+    seeds: int = 1
+    """Independent evolutions run together (vmapped), seeds seed .. seed+seeds-1."""
+    checkpoint_every: int = 10
+    """Generations between checkpoints (one is also written at the end and on Ctrl-C)."""
+    devices: int = 1
+    """Shard the population over this many JAX devices (the results do not depend on it)."""
+    preset: tyro.conf.Suppress[str] = "default"
+    """The named config this one started from (`PRESETS`); set by --preset."""
+    initial_population: str | None = None
+    """A population.json (as runs write it) whose genomes form the first generation, repeated
+    or cut to the population size; None: uniformly random genomes."""
+
+    def __post_init__(self):
+        if isinstance(self.objectives, str):
+            object.__setattr__(self, "objectives", (self.objectives,))
+        object.__setattr__(self, "objectives", tuple(self.objectives))
+        if not self.objectives:
+            raise ValueError("give at least one objective")
+        if self.generations < 1:
+            raise ValueError(f"generations must be at least 1, got {self.generations}")
+        if self.seeds < 1:
+            raise ValueError(f"seeds must be at least 1, got {self.seeds}")
+        if self.devices < 1:
+            raise ValueError(f"devices must be at least 1, got {self.devices}")
+        if self.devices > 1 and self.ga.population_size % self.devices:
+            raise ValueError(f"population size {self.ga.population_size} is not divisible by "
+                             f"{self.devices} devices")
+        if self.checkpoint_every < 1:
+            raise ValueError(f"checkpoint interval must be at least 1, got {self.checkpoint_every}")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict) -> "RunConfig":
+        d = dict(d)
+        ga, sim = dict(d.pop("ga")), d.pop("sim")
+        # Folders written before the settings were regrouped: one objective, generations in ga
+        if "objective" in d:
+            d["objectives"] = (d.pop("objective"),)
+        if "generations" in ga:
+            d.setdefault("generations", ga.pop("generations"))
+        if d.pop("robot", "biped10") != "biped10":
+            raise ValueError("unknown robot")
+        known = {f.name for f in dataclasses.fields(SimConfig)}
+        sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
+        return RunConfig(ga=GAConfig(**ga), sim=sim, **d)
+
+    @staticmethod
+    def load(run_dir) -> "RunConfig":
+        """The RunConfig saved in a run folder's config.json; ValueError (one line) if none."""
+        path = Path(run_dir) / "config.json"
+        if not path.is_file():
+            raise ConfigError(f"{run_dir} is not a pinojax run folder (no config.json)")
+        try:
+            return RunConfig.from_dict(json.loads(path.read_text())["config"])
+        except (ValueError, KeyError, TypeError) as error:
+            raise ConfigError(f"{path} is not a readable pinojax config ({error})") from None
+
+    def fingerprint(self, genome_fingerprint) -> dict:
+        """What a checkpoint must share with this config to be resumed by it."""
+        return {"problem": self.problem, "objectives": list(self.objectives),
+                "population_size": self.ga.population_size, "num_elites": self.ga.num_elites,
+                "selection": self.ga.selection, "seed": self.seed, "seeds": self.seeds,
+                "genome": genome_fingerprint, "sim": dataclasses.asdict(self.sim)}
+
+
+class ConfigError(ValueError):
+    """A run folder's config.json is missing or unreadable."""
+
+
+PRESETS = {
+    # Table 2 of the paper and its simulation setting (RK4, 0.2 ms, 5 s).
+    "paper": RunConfig(sim=SIM_PRESETS["paper"], preset="paper"),
+    # Paper GA with the default simulation (Euler, 1 ms, 5 s).
+    "default": RunConfig(preset="default"),
+    # A few minutes on a 2-core laptop: a small population, the default simulation (a walk
+    # needs the whole 5 s episode).
+    "quick": RunConfig(ga=GAConfig(population_size=32), generations=15, checkpoint_every=5,
+                       preset="quick"),
+}
+"""Named configs: `--preset NAME` starts from one, flags then change single fields."""

@@ -1,11 +1,13 @@
 """The evolution loop: one jitted generation step, scanned chunks, and multi-seed vmaps.
 
-    state_g --evaluate population_g--> fitness_g --select, cross, mutate--> population_{g+1}
+    state_g --evaluate population_g--> fitness_g (P, K) --select, cross, mutate--> population_{g+1}
 
-`generation_step` is a pure function of (state, ga_params); everything random in generation g
+`generation_step` is a pure function of (state, GA config); everything random in generation g
 comes from `fold_in(state.key, g)`, so a run resumed from a checkpoint of its state continues
-exactly as the uninterrupted run would have. The GA (`pinojax.ga`) never sees MuJoCo: the step
-gets fitness from `problem.evaluate`.
+exactly as the uninterrupted run would have. The loop knows no task: the problem
+(`pinojax.problems.Problem`) evaluates a population, scores it with its K objectives and names
+the history columns it adds; the selection scheme (`pinojax.ga.selection`) is looked up from
+the config and handed to the GA (`pinojax.ga`), which never sees MuJoCo.
 """
 
 from __future__ import annotations
@@ -16,63 +18,57 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from pinojax import gait, objectives
-from pinojax.ga import GAParams, next_generation, sanitize_fitness
-
+from pinojax.config import GAConfig
+from pinojax.ga import next_generation, primary, sanitize_fitness, selection
 
 #: fold_in stream of the first population; generation g uses stream g (never this large).
 _INIT_STREAM = 2**32 - 1
-#: fold_in stream of the evaluation (pushes); generation g folds g into it.
+#: fold_in stream of the evaluation conditions (the biped's pushes); generation g folds g in.
 _EVALUATE_STREAM = 2**32 - 2
 
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class EvolutionState:
-    """Everything a run carries from one generation to the next."""
+    """Everything a run carries from one generation to the next (all of it checkpointed)."""
 
     population: jax.Array     # (P, G) genes in [0, 1], to be evaluated this generation
-    best_genome: jax.Array    # (G,) best genome evaluated so far
-    best_fitness: jax.Array   # () its fitness
+    fitness: jax.Array        # (P, K) fitness of the previous population (its parents);
+                              # -inf before the first evaluation
+    best_genome: jax.Array    # (G,) best genome evaluated so far (by the first objective)
+    best_fitness: jax.Array   # (K,) its fitness
     generation: jax.Array     # () int32, index of `population`
     key: jax.Array            # run key (typed); generation g uses fold_in(key, g)
+    archive: dict = dataclasses.field(default_factory=dict)
+    """What a multi-objective scheme carries between generations (e.g. a Pareto archive of
+    genomes and their fitness); empty for the single-objective GA."""
 
 
-def init_state(key: jax.Array, population_size: int, genome_size: int) -> EvolutionState:
+def init_state(key: jax.Array, population_size: int, genome_size: int,
+               num_objectives: int = 1) -> EvolutionState:
     """A uniformly random first population, drawn from the run key."""
     population = jax.random.uniform(jax.random.fold_in(key, _INIT_STREAM),
                                     (population_size, genome_size))
-    return EvolutionState(population=population, best_genome=population[0],
-                          best_fitness=jnp.array(-jnp.inf, population.dtype),
+    return EvolutionState(population=population,
+                          fitness=jnp.full((population_size, num_objectives), -jnp.inf,
+                                           population.dtype),
+                          best_genome=population[0],
+                          best_fitness=jnp.full((num_objectives,), -jnp.inf, population.dtype),
                           generation=jnp.array(0, jnp.int32), key=key)
 
 
-def generation_metrics(fitness: jax.Array, metrics, population: jax.Array, problem) -> dict:
-    """Flat dict of namespaced scalars that summarise one evaluated generation."""
-    finite = jnp.isfinite(fitness)
-    safe = jnp.where(finite, fitness, jnp.nan)
-    best = jnp.argmax(sanitize_fitness(fitness))
-    lengths = jax.vmap(problem.lengths)(population)
-    walking = gait.walks(metrics, problem.sim)
-    out = {
-        "fitness/best": fitness[best],
-        "fitness/mean": jnp.nanmean(safe),
-        "fitness/std": jnp.nanstd(safe),
-        "episode/distance_best_m": metrics.distance_m[best],
-        "episode/time_alive_best_s": metrics.time_alive_s[best],
-        "episode/time_alive_mean_s": jnp.mean(metrics.time_alive_s),
-        "episode/fell": jnp.sum(metrics.fell),
-        "episode/stalled": jnp.sum(metrics.stalled),
-        "episode/diverged": jnp.sum(metrics.diverged),
-        "episode/steps_best": metrics.steps[best],
-        "gait/walkers": jnp.sum(walking),
-        "gait/best_walks": walking[best],
-        "gait/walker_distance_best_m": jnp.max(jnp.where(walking, metrics.distance_m, 0.0)),
-        "diversity/gene_std": jnp.mean(jnp.std(population, axis=0)),
-    }
-    for k, name in enumerate(problem.robot.length_names):
-        out[f"morphology/{name}_best_m"] = lengths[best, k]
-        out[f"morphology/{name}_mean_m"] = jnp.mean(lengths[:, k])
+def fitness_summary(fitness: jax.Array, objectives: tuple[str, ...]) -> dict:
+    """History columns of a generation's fitness (P, K): best, mean and std of the first
+    objective (non-finite values left out of mean and std), and of every objective when K > 1."""
+    def columns(values, prefix):
+        safe = jnp.where(jnp.isfinite(values), values, jnp.nan)
+        return {f"{prefix}best": values[jnp.argmax(sanitize_fitness(values))],
+                f"{prefix}mean": jnp.nanmean(safe), f"{prefix}std": jnp.nanstd(safe)}
+
+    out = columns(fitness[:, 0], "fitness/")
+    if len(objectives) > 1:
+        for k, name in enumerate(objectives):
+            out.update(columns(fitness[:, k], f"fitness/{name}_"))
     return out
 
 
@@ -81,91 +77,74 @@ def evaluation_key(state: EvolutionState) -> jax.Array:
     return jax.random.fold_in(jax.random.fold_in(state.key, _EVALUATE_STREAM), state.generation)
 
 
-def _pushes(problem, key: jax.Array, count: int):
-    """The problem's random pushes for one evaluation, or None if it has none or they are off."""
-    if not hasattr(problem, "random_pushes") or not problem.sim.push_max_m_s > 0:
-        return None
-    return problem.random_pushes(key, count)
-
-
-def generation_step(state: EvolutionState, ga_params: GAParams, *, problem,
-                    objective: str, num_elites: int):
+def generation_step(state: EvolutionState, ga: GAConfig, *, problem):
     """Evaluate `state.population`, then breed the next one. Returns (state, metrics dict)."""
-    pushes = _pushes(problem, evaluation_key(state), state.population.shape[0])
+    conditions = problem.sample_conditions(evaluation_key(state), state.population.shape[0])
     with jax.named_scope("evaluate"):
-        metrics = problem.evaluate(state.population, pushes)
-    return next_state(state, metrics, ga_params, problem=problem, objective=objective,
-                      num_elites=num_elites)
+        metrics = problem.evaluate(state.population, conditions)
+    return next_state(state, metrics, ga, problem=problem)
 
 
-def seeds_generation_step(states: EvolutionState, ga_params: GAParams, *, problem,
-                          objective: str, num_elites: int):
-    """`generation_step` of S independent runs, batched (S, ...): one rollout of all S x P robots.
+def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem):
+    """`generation_step` of S independent runs, batched (S, ...): one evaluation of all S x P.
 
     The same as `jax.vmap(generation_step)`, but the population of every seed goes through one
-    `problem.evaluate`, so the rollout is batched (and traced) once rather than twice.
+    `problem.evaluate`, so a rollout is batched (and traced) once rather than twice.
     """
     seeds, size, genes = states.population.shape
-    # Robot-major order (P, S): a sharding of the population axis stays one block per device.
+    # Genome-major order (P, S): a sharding of the population axis stays one block per device.
     robots = jnp.swapaxes(states.population, 0, 1).reshape(size * seeds, genes)
-    pushes = jax.vmap(lambda s: _pushes(problem, evaluation_key(s), size))(states)
-    if pushes is not None:  # (S, P, ...) -> robot order (P x S, ...)
-        pushes = jax.tree_util.tree_map(
-            lambda x: jnp.swapaxes(x, 0, 1).reshape(size * seeds, *x.shape[2:]), pushes)
+    conditions = jax.vmap(lambda s: problem.sample_conditions(evaluation_key(s), size))(states)
+    if conditions is not None:  # (S, P, ...) -> genome order (P x S, ...)
+        conditions = jax.tree_util.tree_map(
+            lambda x: jnp.swapaxes(x, 0, 1).reshape(size * seeds, *x.shape[2:]), conditions)
     with jax.named_scope("evaluate"):
-        metrics = problem.evaluate(robots, pushes)
+        metrics = problem.evaluate(robots, conditions)
     metrics = jax.tree_util.tree_map(
         lambda x: jnp.swapaxes(x.reshape(size, seeds, *x.shape[1:]), 0, 1), metrics)
-    advance = functools.partial(next_state, problem=problem, objective=objective,
-                                num_elites=num_elites)
-    return jax.vmap(advance, in_axes=(0, 0, None))(states, metrics, ga_params)
+    advance = functools.partial(next_state, problem=problem)
+    return jax.vmap(advance, in_axes=(0, 0, None))(states, metrics, ga)
 
 
-def next_state(state: EvolutionState, metrics, ga_params: GAParams, *, problem,
-               objective: str, num_elites: int):
-    """Score the evaluated `state.population` (its episode `metrics`), keep the best, breed the
-    next population. Returns (state, metrics dict)."""
-    fitness = objectives.evaluate(objective, metrics, problem.sim)[:, 0]
-    log = generation_metrics(fitness, metrics, state.population, problem)
+def next_state(state: EvolutionState, metrics, ga: GAConfig, *, problem):
+    """Score the evaluated `state.population` (its `metrics`), keep the best, breed the next
+    population. Returns (state, history columns)."""
+    fitness = problem.fitness(metrics)  # (P, K)
+    log = fitness_summary(fitness, problem.objectives)
+    log.update(problem.summary(fitness, metrics, state.population))
+    log["diversity/gene_std"] = jnp.mean(jnp.std(state.population, axis=0))
 
-    ranked = sanitize_fitness(fitness)
+    ranked = sanitize_fitness(primary(fitness))
     best = jnp.argmax(ranked)
     # Ties go to the newer genome: under a capped objective such as `walk` many genomes reach
     # the cap, and the one that reached it again in the latest generation (an elite that kept
     # its score when re-simulated among other robots) is the sturdier record.
-    improved = ranked[best] >= state.best_fitness
+    improved = ranked[best] >= state.best_fitness[0]
     best_genome = jnp.where(improved, state.population[best], state.best_genome)
     best_fitness = jnp.where(improved, fitness[best], state.best_fitness)
 
     with jax.named_scope("breed"):
         key = jax.random.fold_in(state.key, state.generation)
-        population = next_generation(key, state.population, fitness, ga_params, num_elites)
-    state = EvolutionState(population=population, best_genome=best_genome,
+        population = next_generation(key, state.population, fitness, ga,
+                                     selection.get(ga.selection))
+    state = EvolutionState(population=population, fitness=fitness, best_genome=best_genome,
                            best_fitness=best_fitness, generation=state.generation + 1,
-                           key=state.key)
+                           key=state.key, archive=state.archive)
     return state, log
 
 
-def make_step(problem, objective: str, num_elites: int):
-    """The jitted `step(state, ga_params) -> (state, metrics)`; vmap-able over seeds."""
-    step = functools.partial(generation_step, problem=problem, objective=objective,
-                             num_elites=num_elites)
-    return jax.jit(step)
-
-
-def make_evolve(problem, objective: str, population_size: int, generations: int,
-                num_elites: int = 2):
-    """A pure `evolve(key, ga_params) -> (final state, per-generation metrics)` for notebooks.
+def make_evolve(problem, generations: int):
+    """A pure `evolve(key, ga) -> (final state, per-generation metrics)` for notebooks.
 
     One `lax.scan` over all generations, so it vmaps over keys (independent seeds) and over
-    GA parameters (sweeps). It returns to Python only at the end: for long runs with progress,
-    checkpoints and resume, use `pinojax.run`.
+    GA configs (sweeps of the rates). It returns to Python only at the end: for long runs with
+    progress, checkpoints and resume, use `pinojax.runner.run`.
     """
-    step = functools.partial(generation_step, problem=problem, objective=objective,
-                             num_elites=num_elites)
+    step = functools.partial(generation_step, problem=problem)
 
-    def evolve(key, ga_params):
-        state = init_state(key, population_size, problem.genome.size)
-        return jax.lax.scan(lambda s, _: step(s, ga_params), state, None, length=generations)
+    def evolve(key, ga):
+        state = init_state(key, ga.population_size, problem.genome.size,
+                           len(problem.objectives))
+        return jax.lax.scan(lambda s, _: step(s, ga), state, None, length=generations)
 
     return evolve

@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 
@@ -47,14 +46,6 @@ class GenomeLayout:
         for s, sl in zip(self.segments, self.slices().values()):
             out[s.name] = s.low + genes[..., sl] * (s.high - s.low)
         return out
-
-    def encode(self, values: dict) -> jax.Array:
-        """Genes (..., G) of physical values {segment: (..., size)}, clipped to [0, 1]."""
-        parts = []
-        for s in self.segments:
-            v = jnp.atleast_1d(jnp.asarray(values[s.name], dtype=float))
-            parts.append(jnp.clip((v - s.low) / (s.high - s.low), 0.0, 1.0))
-        return jnp.concatenate(parts, axis=-1)
 
     def to_dict(self, genes) -> dict:
         """JSON-ready {segment: list of physical values} of one genome (G,)."""

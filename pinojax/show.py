@@ -33,14 +33,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import replay, runner
-from pinojax.coevolution import decode
+from pinojax import replay
+from pinojax.config import RunConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import CheckpointError
-
-__all__ = ["Run", "format_report", "load_run", "native_replay", "replay_genome", "replay_report",
-           "show", "stop_index", "video_end_index", "write_filmstrip", "write_joint_plot",
-           "write_videos"]
+from pinojax.problems.coevolution import problem_for
 
 VIDEO_FPS = 30.0
 AFTER_STOP_S = 0.5
@@ -57,7 +54,7 @@ class Run:
     """A finished run folder, loaded: what `show` and `replay_report` read."""
 
     folder: Path
-    config: runner.RunConfig
+    config: RunConfig
     best: dict
     """best/genome.json: genes, decoded values, lengths_m, the MJX episode metrics."""
     trajectory: dict
@@ -78,7 +75,7 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     folder = Path(run_dir)
     if not folder.is_dir():
         raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
-    config = runner.load_config(folder)
+    config = RunConfig.load(folder)
     best = results.load_best(folder, best_dir)
     path = folder / best_dir / "trajectory.npz"
     if not path.is_file():
@@ -175,13 +172,13 @@ def write_filmstrip(run: Run, path=None) -> str:
 def write_joint_plot(run: Run, path=None) -> str:
     """The 10 joint angles over the walked part, foot contact (normal force above
     `CONTACT_FORCE_PER_WEIGHT` of the weight) shaded (fig. 9); default figures/joints.png."""
-    from pinojax.robots import get
+    from pinojax.robots import BIPED10
     from pinojax.viz import plots
 
     t = run.trajectory
     walked = slice(0, stop_index(t["alive"]) + 1)
     return str(plots.plot_joint_angles(
-        t["time_s"][walked], t["joint_angles_rad"][walked], get(run.config.robot).joint_names,
+        t["time_s"][walked], t["joint_angles_rad"][walked], BIPED10.joint_names,
         t["foot_force_per_weight"][walked] > CONTACT_FORCE_PER_WEIGHT,
         run.folder / "figures" / "joints.png" if path is None else path))
 
@@ -191,7 +188,7 @@ def write_joint_plot(run: Run, path=None) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjModel | None = None,
+def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
                   steps: int | None = None, until_stopped: bool = False,
                   tolerance: float | None = None):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
@@ -204,9 +201,9 @@ def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjMode
     """
     from pinojax.robots import Layout
 
-    problem = runner.problem_for(sim, robot)  # built outside the x64 context: shared, cached
+    problem = problem_for(sim)  # built outside the x64 context: shared, cached
     with jax.enable_x64(True):
-        phenotype = decode(jnp.asarray(genes, dtype=jnp.float64))
+        phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
         if mj_model is None:
             mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
         elif tolerance is not None:
@@ -223,8 +220,7 @@ def replay_genome(genes, sim, *, robot: str = "biped10", mj_model: mujoco.MjMode
 
 def native_replay(run: Run):
     """The best genome's full episode in the C engine on best/robot.xml: (record, metrics)."""
-    return replay_genome(run.best["genes"], run.config.sim, robot=run.config.robot,
-                         mj_model=run.mj_model)
+    return replay_genome(run.best["genes"], run.config.sim, mj_model=run.mj_model)
 
 
 def _report(run: Run) -> dict:

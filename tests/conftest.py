@@ -4,6 +4,7 @@ Compiled MJX functions are expensive on a CPU (tens of seconds), so they are bui
 session and shared between tests.
 """
 
+import functools
 import importlib.util
 import os
 import pathlib
@@ -32,7 +33,7 @@ def biped():
     mj_model = BIPED10.compile()
     layout = Layout.from_model(BIPED10, mj_model)
     return dict(mj_model=mj_model, layout=layout,
-                index=morphology.MorphologyIndex.from_model(mj_model),
+                index=BIPED10.morphology_index(mj_model),
                 controller=cpg_walker.make(layout.joint_low, layout.joint_high),
                 pd=dict(kp=BIPED10.spec.kp_nm_per_rad, kd=BIPED10.spec.kd_nms_per_rad,
                         torque_limit=BIPED10.spec.torque_limit_nm))
@@ -58,6 +59,27 @@ def controller_params(hip=0.5, knee=0.6, roll=0.05, feedback=0.1, ramp_s=1e-3):
 #: after 0.5 s of falling), which says nothing about the model edits these tests check.
 PHYSICS_SIM = SimConfig(episode_s=1.0, stall_time_s=1e3, solver_iterations=4,
                         line_search_iterations=8)
+
+
+# The edits run jitted: executed op by op, recomputing the derived constants of two models
+# took 25 s on the 2-core CPU, compiling and running them 4 s.
+@functools.partial(jax.jit, static_argnums=1)
+def edit_model(model, index, lengths):
+    """The biped `model` with link lengths (3,) [m]: its robot's edit, derived constants included."""
+    return morphology.edit_model(model, BIPED10.edit_fields(model, index, lengths))
+
+
+def build_models(model, index, lengths):
+    """A batch of biped models for lengths (P, 3) [m] and the in_axes that vmap over it (static:
+    taken from the trace, not returned through jit, which would turn its zeros into arrays)."""
+    static = {}
+
+    def build(model, lengths):
+        models, static["in_axes"] = morphology.build_models(
+            model, lambda one: BIPED10.edit_fields(model, index, one), lengths)
+        return models
+
+    return jax.jit(build)(model, lengths), static["in_axes"]
 
 
 @pytest.fixture(scope="session")

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from conftest import load_experiment
-from pinojax import cli, runner
-from pinojax.config import SimConfig
+from pinojax import cli, problems, runner
+from pinojax.config import GAConfig, RunConfig, SimConfig
 from pinojax.io.checkpoint import Checkpointer
 
 # Four solver iterations: MJX and the C engine then converge to the same step, so the native
 # replay tests (test_show) can ask for agreement to rounding.
-TINY = runner.RunConfig(
-    ga=runner.GAConfig(population_size=8, generations=4),
+TINY = RunConfig(
+    ga=GAConfig(population_size=8), generations=4,
     # No pushes: the fitness of the best genome is then that of its recorded episode (evolution's
     # pushes are not applied to the recording; see SimConfig.push_max_m_s).
     sim=SimConfig(timestep_s=0.002, episode_s=0.3, solver_iterations=4,
@@ -32,9 +32,9 @@ def read_history(folder):
 
 
 def final_state(folder, config):
-    problem = runner.problem_for(config.sim, config.robot)
+    problem = problems.make(config)
     template = runner.initial_state(config, problem)
-    metadata = config.fingerprint(problem.genome.fingerprint())
+    metadata = config.fingerprint(problem.fingerprint())
     return Checkpointer(folder, metadata).restore(template)[1]
 
 
@@ -49,7 +49,7 @@ def test_run_writes_every_file(full_run):
     for name in ("config.json", "history.csv", "best/genome.json", "best/robot.xml",
                  "best/trajectory.npz", "figures/fitness.png", "figures/morphology.png"):
         assert (full_run / name).is_file() and (full_run / name).stat().st_size > 0, name
-    assert len(read_history(full_run)) == TINY.ga.generations
+    assert len(read_history(full_run)) == TINY.generations
     assert sorted(int(p.name) for p in (full_run / "checkpoints").iterdir())[-1] == 4
 
 
@@ -80,12 +80,16 @@ def test_same_seed_same_run(full_run, tmp_path):
         assert [r[column] for r in a] == [r[column] for r in b]
 
 
-def test_resume_equals_uninterrupted(full_run, tmp_path):
-    half = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
+def test_resume_equals_uninterrupted(full_run, tmp_path, capsys):
+    half = dataclasses.replace(TINY, generations=2)
     folder = tmp_path / "split"
     runner.run(half, folder, progress=False, log=lambda *_: None)
-    assert cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--no-progress",
-                              "--no-render"]) == 0
+    # A setting given again with the run's own value is accepted; another value is refused.
+    code, err = run_cli(capsys, "--resume", str(folder), "--pop", "9", "--no-progress")
+    assert code == 2 and "--pop cannot be changed when resuming" in err.replace(
+        "--population-size", "--pop"), err
+    assert cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--pop", "8",
+                              "--no-progress", "--no-render"]) == 0
     a, b = read_history(full_run), read_history(folder)
     assert [r["generation"] for r in b] == [0, 1, 2, 3]
     for column in FITNESS_COLUMNS:
@@ -110,7 +114,7 @@ def run_cli(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--no-such-flag"], "unrecognized arguments"),
+    (["--no-such-flag"], "Unrecognized options: --no-such-flag"),
     (["--pop", "1"], "population size must be at least 2"),
     (["--mutation-rate", "1.5"], "mutation rate must be in [0, 1]"),
     (["--crossover-rate", "-0.1"], "crossover rate must be in [0, 1]"),
@@ -157,7 +161,7 @@ def test_describe_genome_lists_every_segment(capsys):
 
 
 def test_seeds_run_independently_in_one_program(tmp_path):
-    two = dataclasses.replace(TINY, seeds=2, ga=dataclasses.replace(TINY.ga, generations=2))
+    two = dataclasses.replace(TINY, seeds=2, generations=2)
     runner.run(two, tmp_path / "two", progress=False, log=lambda *_: None)
     rows = read_history(tmp_path / "two")
     assert sorted({r["seed"] for r in rows}) == [0, 1]
@@ -170,7 +174,7 @@ def test_seeds_run_independently_in_one_program(tmp_path):
 
 
 def read_history_two(tmp_path):
-    one = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
+    one = dataclasses.replace(TINY, generations=2)
     runner.run(one, tmp_path / "one", progress=False, log=lambda *_: None)
     return read_history(tmp_path / "one")
 
@@ -178,7 +182,7 @@ def read_history_two(tmp_path):
 def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, capsys):
     fidelity = load_experiment("fidelity")
     sim = TINY.sim
-    own = f"euler:{sim.timestep_s}:{sim.solver_iterations}:{sim.line_search_iterations}"
+    own = f"integrator={sim.integrator},timestep_s={sim.timestep_s}"  # the run's own setting
     path = tmp_path / "fidelity.json"
     report = fidelity.main([str(full_run), "--top", "3", "--candidates", own,
                             "--json", str(path)])
@@ -196,7 +200,34 @@ def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, 
     with pytest.raises(SystemExit) as exit_info:
         fidelity.main([str(full_run), "--candidates", "euler:0.001:1"])
     assert exit_info.value.code == 2
-    assert "integrator:timestep_s" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "is not field=value of a simulation setting" in err and len(err.splitlines()) == 1
     with pytest.raises(SystemExit) as exit_info:
         fidelity.main([str(full_run), "--top", "0"])
     assert exit_info.value.code == 2 and "--top must be at least 1" in capsys.readouterr().err
+
+
+def test_one_float32_generation_step_in_process(full_run):
+    """The suite runs in float64; runs on a GPU run in float32. One generation step of TINY in
+    float32 gives float32 genes and fitness close to the float64 run's first generation."""
+    import jax
+
+    from pinojax import evolve
+    from pinojax.problems.coevolution import CoevolutionProblem
+
+    genes = np.asarray(runner.initial_state(TINY, problems.make(TINY)).population)  # float64
+    with jax.enable_x64(False):
+        problem = CoevolutionProblem(TINY.sim, TINY.objectives)  # its model in float32
+        state = runner.initial_state(TINY, problem)
+        # float32 draws from the run key differ from float64 ones: evaluate full_run's genomes
+        state = dataclasses.replace(state, population=jax.numpy.asarray(genes, np.float32))
+        step = jax.jit(lambda s, ga: evolve.seeds_generation_step(s, ga, problem=problem))
+        state, metrics = step(state, TINY.ga)
+    assert state.population.dtype == np.float32 and state.fitness.dtype == np.float32
+    assert int(state.generation[0]) == 1
+    assert np.all((np.asarray(state.population) >= 0) & (np.asarray(state.population) <= 1))
+    first = read_history(full_run)[0]
+    # Rounding moves a 0.3 s episode a little (best: 1.2 % measured); a wrong dtype path or a
+    # broken step would move it by far more.
+    for column in ("fitness/best", "fitness/mean"):
+        assert float(metrics[column][0]) == pytest.approx(first[column], rel=0.05), column

@@ -8,8 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from pinojax.config import GAConfig
 from pinojax.ga import (
-    GAParams,
     blx_alpha,
     crowding_distance,
     dominates,
@@ -22,6 +22,7 @@ from pinojax.ga import (
     roulette_probabilities,
     roulette_select,
     sanitize_fitness,
+    selection,
     vega_select,
 )
 
@@ -164,8 +165,9 @@ def test_elites_survive_next_generation_unchanged():
     key_population, key_fitness, key_step = jax.random.split(jax.random.key(8), 3)
     population = jax.random.uniform(key_population, (32, 6))
     fitness = jax.random.normal(key_fitness, (32,)).at[7].set(jnp.nan).at[9].set(jnp.inf)
-    params = GAParams(crossover_rate=1.0, mutation_rate=0.5, mutation_scale=0.2, blx_alpha=0.5)
-    offspring = next_generation(key_step, population, fitness, params, num_elites=4)
+    params = GAConfig(population_size=32, num_elites=4, crossover_rate=1.0, mutation_rate=0.5,
+                      mutation_scale=0.2, blx_alpha=0.5)
+    offspring = next_generation(key_step, population, fitness, params, selection.roulette)
     order = np.argsort(-np.where(np.isfinite(fitness), fitness, -np.inf))
     assert offspring.shape == population.shape
     np.testing.assert_array_equal(offspring[:4], population[order[:4]])
@@ -178,29 +180,33 @@ def test_zero_rates_copy_parents_and_params_vmap_as_a_sweep():
     key_population, key_step = jax.random.split(jax.random.key(9))
     population = jax.random.uniform(key_population, (16, 5))
     fitness = sphere_fitness(population)
-    params = GAParams(
+    params = GAConfig(
+        population_size=16, num_elites=1,
         crossover_rate=jnp.array([0.0, 1.0]),
         mutation_rate=jnp.array([0.0, 1.0]),
         mutation_scale=jnp.array([0.1, 0.1]),
         blx_alpha=jnp.array([0.05, 0.05]),
     )
-    step = lambda p: next_generation(key_step, population, fitness, p, num_elites=1)
+    step = lambda p: next_generation(key_step, population, fitness, p, selection.roulette)
     copies, blends = jax.vmap(step)(params)
     assert rows_found_in(copies, population).all()
     assert not rows_found_in(blends[1:], population).any()
     np.testing.assert_array_equal(copies[0], blends[0])
 
 
-def make_evolve(population_size, num_genes, num_generations, num_elites):
+def make_evolve(population_size, num_genes, num_generations, num_elites, scheme="roulette"):
     @jax.jit
     def evolve(key, params):
+        params = GAConfig(population_size=population_size, num_elites=num_elites,
+                          selection=scheme, **params)
         key_init, key_run = jax.random.split(key)
         population = jax.random.uniform(key_init, (population_size, num_genes))
 
         def generation_step(population, generation):
             fitness = sphere_fitness(population)
             key_generation = jax.random.fold_in(key_run, generation)
-            population = next_generation(key_generation, population, fitness, params, num_elites)
+            population = next_generation(key_generation, population, fitness, params,
+                                         selection.get(params.selection))
             return population, jnp.max(fitness)
 
         return jax.lax.scan(generation_step, population, jnp.arange(num_generations))
@@ -208,22 +214,26 @@ def make_evolve(population_size, num_genes, num_generations, num_elites):
     return evolve
 
 
-def test_ga_solves_sphere():
-    evolve = make_evolve(population_size=64, num_genes=10, num_generations=200, num_elites=2)
-    population, best_per_generation = evolve(jax.random.key(10), GAParams())
+@pytest.mark.parametrize("scheme, bound, measured", [
+    ("roulette", 0.03, "measured 0.0083 for this key, 0.006-0.011 over keys 0-7"),
+    ("tournament", 0.005, "measured 0.0010 for this key, 0.0004-0.0013 over keys 0-7"),
+])
+def test_ga_solves_sphere(scheme, bound, measured):
+    evolve = make_evolve(population_size=64, num_genes=10, num_generations=200, num_elites=2,
+                         scheme=scheme)
+    population, best_per_generation = evolve(jax.random.key(10), {})
     best_distance = float(jnp.min(jnp.linalg.norm(population - 0.3, axis=1)))
     best = np.asarray(best_per_generation)
-    measured = "measured 0.0087 for this key, 0.007-0.012 over keys 0-7"
-    assert best_distance < 0.03, f"best distance {best_distance:.4f}, {measured}"
+    assert best_distance < bound, f"best distance {best_distance:.4f}, {measured}"
     assert np.all(np.diff(best) >= 0), "elitism must make the best fitness non-decreasing"
     assert best[-1] > best[0] + 0.1
 
 
 def test_same_key_same_population_different_key_differs():
     evolve = make_evolve(population_size=16, num_genes=4, num_generations=5, num_elites=1)
-    first, _ = evolve(jax.random.key(11), GAParams())
-    again, _ = evolve(jax.random.key(11), GAParams())
-    other, _ = evolve(jax.random.key(12), GAParams())
+    first, _ = evolve(jax.random.key(11), {})
+    again, _ = evolve(jax.random.key(11), {})
+    other, _ = evolve(jax.random.key(12), {})
     np.testing.assert_array_equal(first, again)
     assert not np.allclose(first, other)
 
@@ -298,3 +308,17 @@ def test_ga_does_not_import_mujoco():
     code = "import sys, pinojax.ga; print('mujoco' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "False", result.stdout + result.stderr
+
+
+def test_tournament_win_probabilities_follow_the_ranks():
+    fitness = jnp.array([0.0, 1.0, 2.0, 3.0, jnp.nan, -jnp.inf])[:, None]  # (P, K=1)
+    config = GAConfig(population_size=6, tournament_size=2)
+    picks = np.asarray(selection.tournament(jax.random.key(14), fitness, 60000, config))
+    counts = np.bincount(picks, minlength=6) / len(picks)
+    # Size 2 with replacement: a genome with j genomes worse than it wins with probability
+    # (2 j + 1) / 36; NaN and -inf rank equal and worst, so they win only when both entrants
+    # are one of them (4 / 36).
+    assert counts[3] == pytest.approx(11 / 36, abs=0.01)
+    assert counts[0] == pytest.approx(5 / 36, abs=0.01)
+    assert np.all(np.diff(counts[:4]) > 0)
+    assert counts[4] + counts[5] == pytest.approx(4 / 36, abs=0.005)

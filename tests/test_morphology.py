@@ -3,13 +3,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from conftest import build_models, edit_model
 from pinojax import morphology
 from pinojax.robots import BIPED10, biped10, get
 
 
 @pytest.fixture(scope="module")
 def edit_fn(biped, nominal_mjx):
-    return jax.jit(lambda lengths: morphology.edit_model(nominal_mjx, biped["index"], lengths))
+    return jax.jit(lambda lengths: edit_model(nominal_mjx, biped["index"], lengths))
 
 
 def random_lengths(rng):
@@ -38,7 +39,7 @@ def test_derived_constants_change_with_lengths(edit_fn):
 
 def test_batched_models_carry_each_genome(biped, nominal_mjx):
     lengths = jnp.array([biped10.lengths_from_leg(0.1, 0.08), biped10.lengths_from_leg(0.2, 0.15)])
-    models, in_axes = morphology.build_models(nominal_mjx, biped["index"], lengths)
+    models, in_axes = build_models(nominal_mjx, biped["index"], lengths)
     assert models.body_mass.shape == (2, nominal_mjx.nbody)
     assert in_axes.body_mass == 0 and in_axes.geom_friction is None
     for k in range(2):

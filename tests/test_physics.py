@@ -5,8 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from conftest import PHYSICS_SIM, controller_params
-from pinojax import morphology, objectives, replay, rollout
+from conftest import PHYSICS_SIM, build_models, controller_params, edit_model
+from pinojax import objectives, replay, rollout
 from pinojax.control import matsuoka
 from pinojax.control.pd import pd_torque
 from pinojax.robots import BIPED10, biped10
@@ -15,7 +15,7 @@ LENGTHS = biped10.lengths_from_leg(0.12, 0.09)  # not the nominal robot: the edi
 
 
 def compare_with_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):
-    edited = morphology.edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
+    edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
     initial = rollout.InitialState(jnp.asarray(joints, float), jnp.asarray(velocity, float))
     record, _ = trajectory_fn(edited, params, initial)
     native = replay.native_trajectory(
@@ -45,22 +45,39 @@ def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_f
 
 
 @pytest.fixture(scope="module")
-def batch_metrics(biped, nominal_mjx):
-    """Five robots in one vmapped rollout: standing, pushed over at the start, NaN start,
-    walking gait, standing and pushed sideways at 0.3 s."""
+def batches(biped, nominal_mjx):
+    """Five robots: standing, pushed over at the start, NaN start, walking gait, standing and
+    pushed sideways at 0.3 s; rolled out by `simulate_population` (as evolution does) and by
+    `jax.vmap(simulate)`."""
     lengths = jnp.array([LENGTHS] * 5)
-    models, in_axes = morphology.build_models(nominal_mjx, biped["index"], lengths)
+    models, in_axes = build_models(nominal_mjx, biped["index"], lengths)
     stand, walk = controller_params(0, 0, 0, 0), controller_params()
     params = jax.tree_util.tree_map(lambda *x: jnp.stack(x), stand, stand, stand, walk, stand)
     joints = jnp.zeros((5, 10))
     velocity = jnp.array([[0.0, 0.0], [2.5, 0.0], [jnp.nan, 0.0], [0.3, 0.0], [0.0, 0.0]])
     push = rollout.Push(time_s=jnp.array([jnp.inf] * 4 + [PUSH_TIME_S]),
                         velocity_m_s=jnp.array([[0.0, 0.0]] * 4 + [[0.0, 1.5]]))
-    sim = PHYSICS_SIM
-    run = jax.jit(jax.vmap(lambda m, p, i, k: rollout.simulate(
+    initial, sim = rollout.InitialState(joints, velocity), PHYSICS_SIM
+    population = jax.jit(lambda m, p, i, k: rollout.simulate_population(
+        m, in_axes, biped["layout"], sim, biped["controller"], p, i, push=k, **biped["pd"]))
+    one_by_one = jax.jit(jax.vmap(lambda m, p, i, k: rollout.simulate(
         m, biped["layout"], sim, biped["controller"], p, i, push=k, **biped["pd"]),
         in_axes=(in_axes, 0, 0, 0)))
-    return run(models, params, rollout.InitialState(joints, velocity), push)
+    return (population(models, params, initial, push), one_by_one(models, params, initial, push))
+
+
+@pytest.fixture(scope="module")
+def batch_metrics(batches):
+    """The population rollout's metrics, the one evolution runs."""
+    return batches[0]
+
+
+def test_population_rollout_equals_vmapped_episodes_bit_for_bit(batches):
+    population, one_by_one = batches
+    assert bool(population.diverged[2]) and bool(population.fell[1])  # the batch has both
+    for name, value in vars(population).items():
+        np.testing.assert_array_equal(np.asarray(value), np.asarray(getattr(one_by_one, name)),
+                                      err_msg=name)
 
 
 PUSH_TIME_S = 0.3

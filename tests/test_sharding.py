@@ -13,8 +13,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import cli, runner
+from pinojax import cli, problems, runner
 from pinojax.io.checkpoint import restore_checkpoint
+
+pytestmark = pytest.mark.slow  # separate processes: deselect with -m "not slow"
 
 GENERATIONS, POPULATION, SEEDS = 3, 8, 2
 #: The run both tests make, as coevolve flags (4 / 8 solver iterations: see conftest).
@@ -27,20 +29,19 @@ SHARDING_FLAGS = ["--devices", "4", "--checkpoint-every", "2"]
 SCRIPT = textwrap.dedent(f"""
     import sys
     import jax, numpy as np
-    from pinojax import cli, runner
+    from pinojax import cli, problems, runner
 
     assert len(jax.devices()) == 4, jax.devices()
-    config = cli._config_from_args(cli.coevolve_parser().parse_args({RUN_FLAGS!r}))
-    problem = runner.problem_for(config.sim)
+    config = cli.parse_coevolve({RUN_FLAGS!r}).config
+    problem = problems.make(config)
     results = {{}}
     for devices in (1, 4):
-        step, _ = runner.compiled_step(config.sim, "biped10", config.objective, {POPULATION},
-                                       {SEEDS}, 2, problem.genome.size, devices)
+        step, _ = runner.compiled_step(problem, config.ga, {SEEDS}, devices)
         state = runner.place(runner.initial_state(config, problem),
                              runner.state_sharding(devices))
         history = []
-        for _ in range(config.ga.generations):
-            state, metrics = step(state, config.ga.params())
+        for _ in range(config.generations):
+            state, metrics = step(state, config.ga)
             history.append(np.asarray(metrics["fitness/mean"]))
         if devices == 4:
             assert len(state.population.sharding.device_set) == 4, state.population.sharding
@@ -106,9 +107,8 @@ def test_two_processes_equal_single_device(single_device, tmp_path):
     np.testing.assert_allclose(mean, expected["fitness_mean"], rtol=1e-5, atol=1e-6)
 
     config = runner.load_config(run)
-    assert config == cli._config_from_args(cli.coevolve_parser().parse_args(
-        RUN_FLAGS + SHARDING_FLAGS))
-    problem = runner.problem_for(config.sim)
+    assert config == cli.parse_coevolve(RUN_FLAGS + SHARDING_FLAGS).config
+    problem = problems.make(config)
 
     def float32(x):  # the run's dtype; this test process runs in x64
         return (jax.ShapeDtypeStruct(x.shape, np.float32)
@@ -116,7 +116,7 @@ def test_two_processes_equal_single_device(single_device, tmp_path):
 
     template = jax.tree_util.tree_map(float32, runner.initial_state(config, problem))
     generation, state = restore_checkpoint(run, template,
-                                           config.fingerprint(problem.genome.fingerprint()))
+                                           config.fingerprint(problem.fingerprint()))
     assert generation == GENERATIONS
     np.testing.assert_allclose(np.asarray(state.population), expected["population"],
                                rtol=1e-5, atol=1e-6)

@@ -20,14 +20,14 @@ import numpy as np
 import pytest
 from test_evolve import TINY  # tests/ is on sys.path under pytest's default import mode
 
-from pinojax import cli, runner, show
-from pinojax.coevolution import LAYOUT
+from pinojax import cli, problems, runner, show
+from pinojax.problems.coevolution import LAYOUT
 from pinojax.io.checkpoint import CheckpointError
 from pinojax.viz import render
 
 # Same SimConfig as test_evolve's TINY, so the compiled generation step and the recorded
 # trajectory are shared through runner's caches when both files run in one session.
-SHOW_RUN = dataclasses.replace(TINY, ga=dataclasses.replace(TINY.ga, generations=2))
+SHOW_RUN = dataclasses.replace(TINY, generations=2)
 REPLAY_TOLERANCE_M = 1e-9  # measured at most 3e-11; see the docstring
 
 
@@ -105,7 +105,7 @@ def test_replay_report_alone_equals_the_one_show_wrote(shown):
 @pytest.fixture(scope="module")
 def long_trajectory():
     """The MJX trajectory over 0.8 s (past the 0.3 s episode) at TINY's timestep, compiled once."""
-    problem = runner.problem_for(TINY.sim, TINY.robot)
+    problem = problems.make(TINY)
     return jax.jit(functools.partial(problem.trajectory, steps=400))
 
 
@@ -160,7 +160,7 @@ def test_stop_and_video_end_indices():
 
 
 def test_a_folder_that_is_not_a_run_is_a_one_line_error(tmp_path, capsys):
-    with pytest.raises(CheckpointError, match="not a pinojax run folder"):
+    with pytest.raises(ValueError, match="not a pinojax run folder"):
         show.show(tmp_path)
     with pytest.raises(ValueError, match="no such folder"):
         show.replay_report(tmp_path / "missing")

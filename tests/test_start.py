@@ -6,16 +6,19 @@ import mujoco
 import numpy as np
 import pytest
 
-from pinojax import coevolution, morphology, rollout
-from pinojax.coevolution import LAYOUT
+from conftest import build_models
+from pinojax import rollout
+from pinojax.problems import coevolution
+from pinojax.problems.coevolution import LAYOUT
+from pinojax.robots import BIPED10
 
 
 @pytest.fixture(scope="module")
 def starts(biped, nominal_mjx):
     """Initial MJX data and phenotypes of 16 random genomes (float64)."""
     genes = jax.random.uniform(jax.random.key(3), (16, LAYOUT.size), jnp.float64)
-    phenotype = jax.vmap(coevolution.decode)(genes)
-    models, in_axes = morphology.build_models(nominal_mjx, biped["index"], phenotype.lengths_m)
+    phenotype = jax.vmap(lambda g: coevolution.decode(g, BIPED10.spec))(genes)
+    models, in_axes = build_models(nominal_mjx, biped["index"], phenotype.lengths_m)
     start = jax.jit(jax.vmap(
         lambda m, i: rollout.initial_data(m, biped["layout"], i, penetration_m=0.0003),
         in_axes=(in_axes, 0)))

@@ -21,7 +21,7 @@ import json, sys
 import jax.numpy as jnp
 import numpy as np
 from pinojax import gait
-from pinojax.coevolution import CoevolutionProblem
+from pinojax.problems.coevolution import CoevolutionProblem
 from pinojax.config import SimConfig
 genes = json.load(open(sys.argv[1]))["genes"]
 problem = CoevolutionProblem(SimConfig())

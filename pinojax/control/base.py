@@ -27,6 +27,5 @@ class Controller(NamedTuple):
     Targets are joint angles [rad], tracked by the robot's saturated PD law.
     """
 
-    name: str
     init: Callable[[Any], Any]
     step: Callable[[Any, Any, Observation, float], tuple[Any, jax.Array]]

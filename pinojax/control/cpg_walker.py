@@ -135,5 +135,5 @@ def make(joint_low, joint_high) -> Controller:
     """The walking controller for a robot with these joint limits (10,) [rad]."""
     joint_low, joint_high = jnp.asarray(joint_low), jnp.asarray(joint_high)
     return Controller(
-        name="cpg_walker", init=init,
+        init=init,
         step=lambda p, s, o, dt: step(p, s, o, dt, joint_low, joint_high))

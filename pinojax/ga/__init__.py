@@ -1,12 +1,16 @@
-"""Genetic algorithm: single-objective operators and multi-objective (Pareto, VEGA) tools."""
+"""Genetic algorithm: operators, selection schemes, and multi-objective (Pareto, VEGA) tools.
 
+Nothing here knows MuJoCo or any problem: the GA sees genes in [0, 1] and their fitness.
+"""
+
+from pinojax.ga import selection
 from pinojax.ga.operators import (
-    GAParams,
     blx_alpha,
     crossover,
     elite_indices,
     gaussian_mutation,
     next_generation,
+    primary,
     roulette_probabilities,
     roulette_select,
     sanitize_fitness,
@@ -21,19 +25,8 @@ from pinojax.ga.pareto import (
 )
 
 __all__ = [
-    "GAParams",
-    "blx_alpha",
-    "crossover",
-    "crowding_distance",
-    "dominates",
-    "elite_indices",
-    "gaussian_mutation",
-    "hypervolume_2d",
-    "next_generation",
-    "non_dominated_mask",
-    "non_dominated_rank",
-    "roulette_probabilities",
-    "roulette_select",
-    "sanitize_fitness",
-    "vega_select",
+    "blx_alpha", "crossover", "crowding_distance", "dominates", "elite_indices",
+    "gaussian_mutation", "hypervolume_2d", "next_generation", "non_dominated_mask",
+    "non_dominated_rank", "primary", "roulette_probabilities", "roulette_select",
+    "sanitize_fitness", "selection", "vega_select",
 ]

@@ -1,36 +1,19 @@
 """Genetic-algorithm operators on real genes in [0, 1].
 
-Shapes: ``P`` population size, ``G`` genes per genome. Fitness is higher-is-better; NaN and
-+inf (a diverged simulation) count as the worst possible value, ``-inf``. Every operator is
-written for one individual and vmapped over the population in :func:`next_generation`. Keys
-come first and are never returned.
+Shapes: ``P`` population size, ``G`` genes per genome, ``K`` objectives. Fitness is
+higher-is-better; NaN and +inf (a diverged simulation) count as the worst possible value,
+``-inf``. Every operator is written for one individual and vmapped over the population in
+:func:`next_generation`. Keys come first and are never returned. The rates come in a
+:class:`pinojax.config.GAConfig`, whose rates are traced (a batch of configs vmaps as a sweep).
 """
 
-import dataclasses
 import functools
+from typing import Callable
 
 import jax
 import jax.numpy as jnp
 
-
-@jax.tree_util.register_dataclass
-@dataclasses.dataclass(frozen=True)
-class GAParams:
-    """Tunable GA rates. Every field is traced data, so a batch of params can be vmapped."""
-
-    crossover_rate: float = 0.8
-    """Probability that an offspring is a BLX-alpha blend of its two parents rather than a copy
-    of the first parent."""
-
-    mutation_rate: float = 0.05
-    """Per-gene probability of Gaussian mutation."""
-
-    mutation_scale: float = 0.1
-    """Standard deviation of the Gaussian added to a mutated gene (gene + N(0, 1) / 10 in the
-    paper's eq. 9), in gene units where the gene range is [0, 1]."""
-
-    blx_alpha: float = 0.05
-    """BLX-alpha extension: the child's interval reaches ``alpha * |a - b|`` beyond each parent."""
+from pinojax.config import GAConfig
 
 
 def sanitize_fitness(fitness: jax.Array) -> jax.Array:
@@ -158,42 +141,48 @@ def elite_indices(fitness: jax.Array, num_elites: int) -> jax.Array:
     return indices.astype(jnp.int32)
 
 
-@functools.partial(jax.jit, static_argnames="num_elites")
+def primary(fitness: jax.Array) -> jax.Array:
+    """The fitness that ranks genomes for elitism: (P,) as given, or objective 0 of (P, K)."""
+    return fitness if fitness.ndim == 1 else fitness[:, 0]
+
+
+@functools.partial(jax.jit, static_argnames="select")
 def next_generation(
     key: jax.Array,
     population: jax.Array,
     fitness: jax.Array,
-    params: GAParams,
-    num_elites: int,
+    config: GAConfig,
+    select: Callable,
 ) -> jax.Array:
-    """One GA generation: elitism, roulette selection, BLX-alpha crossover, Gaussian mutation.
+    """One GA generation: elitism, selection, BLX-alpha crossover, Gaussian mutation.
 
-    Rows ``[:num_elites]`` of the result are the best genomes copied unchanged (best first).
-    Each remaining row is a child of two roulette-selected parents: with probability
-    ``params.crossover_rate`` their BLX-alpha blend, else a copy of the first parent; the child
-    is then mutated gene by gene.
+    Rows ``[:config.num_elites]`` of the result are the best genomes by the first objective,
+    copied unchanged (best first). Each remaining row is a child of two parents drawn by
+    ``select(key, fitness, num, config) -> (num,) indices`` (`pinojax.ga.selection`): with
+    probability ``config.crossover_rate`` their BLX-alpha blend, else a copy of the first
+    parent; the child is then mutated gene by gene.
 
     Args:
         key: PRNG key.
         population: genomes, shape (P, G), genes in [0, 1].
-        fitness: shape (P,), higher is better; non-finite values count as worst.
-        params: rates, see :class:`GAParams`.
-        num_elites: number of elites kept (static, 0 <= num_elites <= P).
+        fitness: shape (P,) or (P, K), higher is better; non-finite values count as worst.
+        config: the rates and sizes, see :class:`pinojax.config.GAConfig`.
+        select: the selection scheme (static).
 
     Returns:
         The next population, shape (P, G).
     """
     population_size = population.shape[0]
-    num_offspring = population_size - num_elites
+    num_offspring = population_size - config.num_elites
     key_select, key_cross, key_mutate = jax.random.split(key, 3)
 
     with jax.named_scope("elitism"):
-        elites = population[elite_indices(fitness, num_elites)]
+        elites = population[elite_indices(primary(fitness), config.num_elites)]
     if num_offspring == 0:
         return elites
 
     with jax.named_scope("select_parents"):
-        parent_indices = roulette_select(key_select, fitness, 2 * num_offspring)
+        parent_indices = select(key_select, fitness, 2 * num_offspring, config)
         parent_indices = parent_indices.reshape(num_offspring, 2)
         parents_a = population[parent_indices[:, 0]]
         parents_b = population[parent_indices[:, 1]]
@@ -203,16 +192,16 @@ def next_generation(
             jax.random.split(key_cross, num_offspring),
             parents_a,
             parents_b,
-            params.crossover_rate,
-            params.blx_alpha,
+            config.crossover_rate,
+            config.blx_alpha,
         )
 
     with jax.named_scope("mutate"):
         children = jax.vmap(gaussian_mutation, in_axes=(0, 0, None, None))(
             jax.random.split(key_mutate, num_offspring),
             children,
-            params.mutation_rate,
-            params.mutation_scale,
+            config.mutation_rate,
+            config.mutation_scale,
         )
 
     return jnp.concatenate([elites, children], axis=0)

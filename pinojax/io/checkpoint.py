@@ -46,13 +46,6 @@ import numpy as np
 import orbax.checkpoint as ocp
 from jax.experimental import multihost_utils
 
-__all__ = [
-    "CHECKPOINTS_FOLDER",
-    "CheckpointError",
-    "Checkpointer",
-    "restore_checkpoint",
-    "save_checkpoint",
-]
 
 State = TypeVar("State")
 

@@ -1,30 +1,29 @@
-"""The run folder on disk: config.json, history.csv, best/ and figures/.
+"""The run folder on disk: config.json, history.csv, population.json, best/ and figures/.
 
     runs/<name>/
       config.json          the RunConfig and the versions of pinojax, jax and mujoco
       history.csv          one row per generation and seed
       checkpoints/<gen>/   orbax checkpoints (pinojax.io.checkpoint)
-      best/genome.json     genes, decoded physical values and episode metrics of the best robot
-      best/robot.xml       MJCF of the best body, loads in plain MuJoCo
-      best/trajectory.npz  its episode: time_s, qpos, joint_angles_rad, foot_force_per_weight
-      figures/fitness.png  best and mean fitness per generation (fig. 7)
-      figures/morphology.png
+      population.json      the last population of the best seed
+      best/                the best genome, as its problem writes it (`Problem.write_solution`;
+                           for the biped: genome.json, robot.xml, trajectory.npz)
+      seeds/seed-<k>/      the same for each seed of a run of several
+      figures/fitness.png  best and mean fitness per generation (fig. 7), and the problem's own
+
+This module knows no problem: what best/ holds and which figures besides the fitness plot are
+drawn is the problem's business.
 """
 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import os
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 
-import jax
 import numpy as np
 
-from pinojax import gait, objectives
-from pinojax.config import MJCF_INTEGRATORS
 from pinojax.io.checkpoint import CheckpointError
 
 HISTORY = "history.csv"
@@ -137,68 +136,34 @@ def load_best(run_dir, best_dir: str = "best") -> dict:
 
 
 def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
-    """best/ (genome.json, robot.xml, trajectory.npz) and figures/ of a run; returns the best.
+    """best/, seeds/seed-<k>/ (several seeds only), population.json and figures/ of a run;
+    returns what best/genome.json holds.
 
-    With several seeds, best/ holds the best of all seeds and seeds/seed-<k>/ the best of each
-    seed k (the same three files). population.json holds the next generation of the best seed
-    (what `--initial-population` starts from).
+    best/ holds the best genome of all seeds (by the first objective); population.json the
+    next generation of that seed (what `--initial-population` starts from).
     """
     out_dir = Path(out_dir)
-    best_fitness = np.asarray(state.best_fitness)
-    ranked = np.where(np.isfinite(best_fitness), best_fitness, -np.inf)
-    best_seed = int(np.argmax(ranked))
-    best = write_best(out_dir / "best", problem, state, best_seed, config)
+    best_fitness = np.asarray(state.best_fitness)  # (S, K)
+    first = best_fitness[:, 0]
+    best_seed = int(np.argmax(np.where(np.isfinite(first), first, -np.inf)))
+
+    def write(folder, seed):
+        return problem.write_solution(folder, np.asarray(state.best_genome[seed]),
+                                      best_fitness[seed], seed=config.seed + seed)
+
+    best = write(out_dir / "best", best_seed)
     write_population(out_dir / POPULATION, np.asarray(state.population[best_seed]),
                      problem.genome)
     if len(best_fitness) > 1:
         for seed in range(len(best_fitness)):
-            write_best(out_dir / "seeds" / f"seed-{config.seed + seed}", problem, state, seed,
-                       config)
-    write_figures(out_dir, history, problem.robot.length_names)
+            write(out_dir / "seeds" / f"seed-{config.seed + seed}", seed)
+    write_figures(out_dir, history, problem)
     return best
 
 
-def write_best(folder: Path, problem, state, seed: int, config) -> dict:
-    """genome.json, robot.xml and trajectory.npz of the best genome of seed index `seed`.
-
-    `fitness` is the genome's score in the evaluation that made it the best (under that
-    generation's push, if pushes are on); `episode` is its recorded episode without a push,
-    with `episode.fitness` that episode's score.
-    """
-    genes = np.asarray(state.best_genome[seed])
-
-    # Re-simulate the best genome to record its episode.
-    record, metrics = problem.jit_trajectory(jax.numpy.asarray(genes))
-    record = {k: np.asarray(v) for k, v in record.items()}
-    episode = {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(metrics).items()}
-    episode["distance_m"] = float(np.asarray(metrics.distance_m))
-    episode["forward_m"] = float(np.asarray(metrics.forward_m))
-    episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
-    episode["walks"] = bool(gait.walks(metrics, config.sim))
-    episode["fitness"] = float(np.asarray(
-        objectives.evaluate(config.objective, metrics, config.sim))[0])
-
-    lengths = np.asarray(problem.lengths(jax.numpy.asarray(genes)), dtype=float)
-    best = {
-        "fitness": float(np.asarray(state.best_fitness)[seed]),
-        "objective": config.objective,
-        "seed": config.seed + seed,
-        "genes": genes.tolist(),
-        "decoded": problem.genome.to_dict(genes),
-        "lengths_m": dict(zip(problem.robot.length_names, lengths.tolist())),
-        "episode": episode,
-    }
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "genome.json").write_text(json.dumps(best, indent=2))
-    (folder / "robot.xml").write_text(problem.robot.mjcf(
-        tuple(lengths), problem.robot.spec, timestep_s=config.sim.timestep_s,
-        integrator=MJCF_INTEGRATORS[config.sim.integrator],
-        name=f"{problem.robot.name}_evolved"))
-    np.savez_compressed(folder / "trajectory.npz", **record)
-    return best
-
-
-def write_figures(out_dir, history: list[dict], length_names) -> None:
+def write_figures(out_dir, history: list[dict], problem) -> None:
+    """figures/fitness.png (seed 0's best and mean of the first objective per generation) and
+    the problem's own figures."""
     from pinojax.viz import plots
 
     if not history:
@@ -210,7 +175,4 @@ def write_figures(out_dir, history: list[dict], length_names) -> None:
     plots.plot_fitness(generations, np.array([r["fitness/best"] for r in seed0]),
                        np.array([r["fitness/mean"] for r in seed0]), figures / "fitness.png",
                        std=np.array([r["fitness/std"] for r in seed0]))
-    best_lengths = np.array([[r[f"morphology/{n}_best_m"] for n in length_names] for r in seed0])
-    mean_lengths = np.array([[r[f"morphology/{n}_mean_m"] for n in length_names] for r in seed0])
-    plots.plot_morphology(generations, best_lengths, length_names, figures / "morphology.png",
-                          mean_lengths=mean_lengths)
+    problem.figures(out_dir, history)

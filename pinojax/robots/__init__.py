@@ -1,18 +1,19 @@
 """Robots: an MJCF generator, a parameter table, a joint map and a morphology edit, by name.
 
 A robot knows nothing of evolution. `get(name)` returns its `Robot` description; `Layout`
-holds the static indices into its compiled model that the rollout needs.
+holds the static indices into its compiled model that the rollout needs. The robot owns its
+morphology edit (which fields its lengths move); `pinojax.morphology` applies any robot's edit.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Any, Callable
 
 import mujoco
 import numpy as np
 
-from pinojax.robots import biped10
+from pinojax.robots import biped10, biped10_edit
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,6 +34,14 @@ class Robot:
     """Per foot, a touch sensor [N]."""
     upper_body: str
     root_body: str
+    morphology_index: Callable[[mujoco.MjModel], Any]
+    """nominal model -> the static indices its morphology edit needs."""
+    edit_geometry: Callable[..., dict]
+    """(mjx model, index, lengths [m], spec) -> {model field: edited array} of one genome."""
+
+    def edit_fields(self, model, index, lengths) -> dict:
+        """The fields of `model` that this robot's `lengths` [m] change (one genome)."""
+        return self.edit_geometry(model, index, lengths, self.spec)
 
     def compile(self, lengths=None, **mjcf_options) -> mujoco.MjModel:
         """Native model of this robot with the given lengths [m] (nominal if None)."""
@@ -52,6 +61,8 @@ BIPED10 = Robot(
     foot_sensors=("l_touch", "r_touch"),
     upper_body="upper_body",
     root_body="pelvis",
+    morphology_index=biped10_edit.MorphologyIndex.from_model,
+    edit_geometry=biped10_edit.edit_geometry,
 )
 
 REGISTRY = {BIPED10.name: BIPED10}

@@ -22,7 +22,6 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-__all__ = ["plot_fitness", "plot_joint_angles", "plot_morphology", "plot_pareto"]
 
 # Okabe-Ito colours, safe for colour-blind readers and in greyscale print
 COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000")

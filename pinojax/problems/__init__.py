@@ -1,0 +1,52 @@
+"""Problems: what is evolved, behind one interface (`Problem`), registered by name.
+
+The evolution loop, the runner, the run folder, `show` and the command line use only the
+interface, so a new experiment is a new module and one `register` line. Registered problems
+are imported when first made, so a run of one problem never imports another's code (a
+benchmark function does not import MuJoCo).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Callable
+
+from pinojax.problems.base import Problem
+
+_REGISTRY: dict[str, str | Callable] = {
+    "coevolution": "pinojax.problems.coevolution:make",
+}
+
+
+def register(name: str, factory: str | Callable) -> None:
+    """Register `factory(config: RunConfig) -> Problem` under `name` (or "module:function",
+    imported when the problem is first made)."""
+    _REGISTRY[name] = factory
+
+
+def names() -> tuple[str, ...]:
+    return tuple(_REGISTRY)
+
+
+def _factory(name: str) -> Callable:
+    factory = _REGISTRY.get(name, name if ":" in name else None)
+    if factory is None:
+        raise ValueError(f"unknown problem {name!r}; choose one of {', '.join(_REGISTRY)} (or "
+                         "give module:function of a problem factory)")
+    if isinstance(factory, str):
+        module, _, function = factory.partition(":")
+        try:
+            factory = getattr(importlib.import_module(module), function)
+        except (ImportError, AttributeError) as error:
+            raise ValueError(f"cannot load the problem {name!r}: {error}") from None
+    return factory
+
+
+def make(config) -> Problem:
+    """The problem a `RunConfig` describes (its `problem`, objectives and settings); a one-line
+    ValueError for an unknown problem or objective. `config.problem` is a registered name or
+    the "module:function" of a factory (a plug-in problem outside this package)."""
+    return _factory(config.problem)(config)
+
+
+__all__ = ["Problem", "make", "names", "register"]

@@ -1,0 +1,52 @@
+"""The interface between the evolution loop and what it evolves.
+
+A problem owns everything task-specific: what the genes mean, how a population is evaluated
+and scored, which history columns a generation adds, what a run folder keeps of the best
+genome, and how it is shown. The loop (`pinojax.evolve`), the runner, the run folder
+(`pinojax.io.results`) and the command line call only these members. Shapes: P genomes,
+G genes, K objectives; the traced methods are called inside the jitted generation step.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Protocol
+
+import jax
+
+from pinojax.genome import GenomeLayout
+
+
+class Problem(Protocol):
+    name: str
+    """The registered name (config.json's `problem`)."""
+    genome: GenomeLayout
+    """What the G genes in [0, 1] mean."""
+    objectives: tuple[str, ...]
+    """The K objective names, in the order of the fitness columns."""
+
+    def sample_conditions(self, key: jax.Array, count: int) -> Any:
+        """Random conditions of one evaluation of `count` genomes (a pytree with a leading
+        (count,) axis, e.g. the biped's pushes), or None for a deterministic evaluation."""
+
+    def evaluate(self, population: jax.Array, conditions: Any) -> Any:
+        """Metrics (a pytree with a leading (P,) axis) of a population (P, G)."""
+
+    def fitness(self, metrics: Any) -> jax.Array:
+        """Fitness (P, K), higher is better; a quarantined genome gets -inf."""
+
+    def summary(self, fitness: jax.Array, metrics: Any, population: jax.Array) -> dict:
+        """The problem's history columns of one evaluated generation: {name: scalar}."""
+
+    def fingerprint(self) -> dict:
+        """JSON-able settings a checkpoint must share to be resumed by this problem."""
+
+    def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
+        """Write one genome (the best of a seed) into `folder` (genome.json at least);
+        `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
+
+    def figures(self, out_dir: Path, history: list[dict]) -> None:
+        """Problem-specific figures of a finished run (the fitness plot is generic)."""
+
+    def show(self, run_dir: Path, *, video: bool, log: Callable) -> dict:
+        """`python -m pinojax show RUN`: what the problem shows of a finished run."""

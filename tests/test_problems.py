@@ -1,0 +1,158 @@
+"""One loop, many problems: a benchmark function through the runner and the command line,
+and every simulation setting declared once (command lines, config.json, robot.xml)."""
+
+import csv
+import dataclasses
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import mujoco
+import pytest
+
+from pinojax import cli, problems
+from pinojax.config import RunConfig, SimConfig
+from pinojax.io import mjcf
+from pinojax.robots import BIPED10
+
+TESTS = pathlib.Path(__file__).resolve().parent
+ZDT_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop", "16",
+             "--checkpoint-every", "2", "--no-progress", "--no-render"]
+
+#: Runs ZDT1 for 6 generations straight, and for 3 then resumed to 6, through the coevolve
+#: command line in one process; prints the rows of both histories and which modules it loaded.
+ZDT_SCRIPT = """
+import csv, json, sys
+from pinojax import cli
+out = sys.argv[1]
+flags = json.loads(sys.argv[2])
+assert cli.coevolve_main(flags + ["--generations", "6", "--out", out + "/whole"]) == 0
+assert cli.coevolve_main(flags + ["--generations", "3", "--out", out + "/split"]) == 0
+assert cli.coevolve_main(["--resume", out + "/split", "--generations", "6", "--no-progress",
+                          "--no-render"]) == 0
+loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.rollout",
+                                                  "pinojax.problems.coevolution", "pinojax.show"))]
+print("LOADED", json.dumps(loaded))
+"""
+
+
+def read_history(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def zdt_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("zdt")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(TESTS), os.environ.get("PYTHONPATH", "")]), JAX_ENABLE_X64="0")
+    result = subprocess.run([sys.executable, "-c", ZDT_SCRIPT, str(out), json.dumps(ZDT_FLAGS)],
+                            capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    loaded = json.loads(result.stdout.split("LOADED", 1)[1])
+    return out, loaded, result.stdout
+
+
+def test_a_benchmark_function_runs_without_any_robot_code(zdt_runs):
+    out, loaded, stdout = zdt_runs
+    assert loaded == [], loaded
+    best = json.loads((out / "whole" / "best" / "genome.json").read_text())
+    assert set(best["objectives"]) == {"f1", "f2"} and len(best["genes"]) == 8
+    assert "best f1" in stdout  # the command line's summary of a problem without episodes
+    assert (out / "whole" / "figures" / "fitness.png").stat().st_size > 0
+
+
+def test_k_objectives_reach_the_history_and_improve(zdt_runs):
+    rows = read_history(zdt_runs[0] / "whole" / "history.csv")
+    assert [int(r["generation"]) for r in rows] == list(range(6))
+    for column in ("fitness/best", "fitness/f1_best", "fitness/f2_best", "fitness/f2_mean",
+                   "zdt/f1_min", "zdt/non_dominated"):
+        assert column in rows[0], column
+    # The first objective ranks the elites: the best -f1 never gets worse.
+    best = [float(r["fitness/f1_best"]) for r in rows]
+    assert all(b >= a for a, b in zip(best, best[1:])) and best[-1] > best[0]
+    assert float(rows[0]["fitness/best"]) == float(rows[0]["fitness/f1_best"])
+
+
+def test_three_then_resumed_three_equals_six(zdt_runs):
+    out = zdt_runs[0]
+    whole = read_history(out / "whole" / "history.csv")
+    split = read_history(out / "split" / "history.csv")
+    assert [r["generation"] for r in split] == [r["generation"] for r in whole]
+    for column in whole[0]:
+        if column != "wall_s":
+            assert [r[column] for r in split] == [r[column] for r in whole], column
+    assert (json.loads((out / "split" / "population.json").read_text())
+            == json.loads((out / "whole" / "population.json").read_text()))
+
+
+def test_unknown_problems_and_objectives_are_one_line_errors(capsys):
+    with pytest.raises(ValueError, match="unknown problem 'nope'; choose one of coevolution"):
+        problems.make(RunConfig(problem="nope"))
+    with pytest.raises(SystemExit) as exit_info:
+        cli.coevolve_main(["--problem", "nope", "--no-progress", "--describe-genome"])
+    err = capsys.readouterr().err.strip()
+    assert exit_info.value.code == 2 and len(err.splitlines()) == 1
+    assert "unknown problem 'nope'" in err
+
+
+# Every simulation setting declared once
+
+
+def _flag(field: str) -> str:
+    return "--" + field.replace("_", "-")
+
+
+def _help(parse, cls, prog, capsys) -> str:
+    with pytest.raises(SystemExit) as exit_info:
+        parse(cls, ["--help"], prog=prog)
+    assert exit_info.value.code == 0
+    return capsys.readouterr().out
+
+
+def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
+    from conftest import load_experiment
+
+    benchmark, fidelity = load_experiment("benchmark"), load_experiment("fidelity")
+    helps = {"coevolve": _help(cli.parse, cli.Coevolve, "coevolve", capsys),
+             "benchmark": _help(cli.parse, benchmark.Benchmark, "benchmark.py", capsys)}
+    fields = [f.name for f in dataclasses.fields(SimConfig)]
+    for name, text in helps.items():
+        missing = [f for f in fields if _flag(f) not in text]
+        assert not missing, (name, missing)
+    # Each flag sets its field (a value other than the default, of the field's type)
+    for field in fields:
+        default = getattr(SimConfig(), field)
+        value = {"integrator": "rk4"}.get(field, str(default * 2 if default else 1))
+        parsed = cli.parse(cli.Coevolve, [_flag(field), value], prog="coevolve").config.sim
+        assert getattr(parsed, field) != default, field
+        # fidelity's candidates name settings by field
+        candidate = fidelity.parse_candidate(f"{field}={value}", SimConfig())
+        assert getattr(candidate, field) == getattr(parsed, field), field
+
+
+def test_every_simulation_setting_reaches_config_json_and_robot_xml(tmp_path):
+    sim = SimConfig(timestep_s=0.002, integrator="rk4", solver_iterations=3,
+                    line_search_iterations=7, episode_s=2.5, walk_pace_m_s=0.125)
+    config = RunConfig(sim=sim)
+    saved = json.loads(json.dumps(config.to_dict()))
+    assert RunConfig.from_dict(saved) == config
+    assert set(saved["sim"]) == {f.name for f in dataclasses.fields(SimConfig)}
+
+    xml = mjcf.with_settings(BIPED10.mjcf(None, BIPED10.spec), sim)
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert model.opt.timestep == 0.002 and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert (model.opt.iterations, model.opt.ls_iterations) == (3, 7)
+    assert mjcf.read_settings(model) == sim
+
+    # A setting added later is one field: the MJCF writer reads the fields, not a list
+    @dataclasses.dataclass(frozen=True)
+    class Extended(SimConfig):
+        new_setting_m: float = 0.25
+        """A setting that did not exist when the writer was written."""
+
+    model = mujoco.MjModel.from_xml_string(mjcf.with_settings(BIPED10.mjcf(None, BIPED10.spec),
+                                                              Extended()))
+    assert float(model.numeric("pinojax/sim/new_setting_m").data[0]) == 0.25

@@ -1,0 +1,73 @@
+"""ZDT1 (Zitzler, Deb and Thiele, 2000) as a pinojax problem: two objectives of the GA's genes.
+
+A benchmark function, not a robot: it shows that the evolution loop, the runner, checkpoints,
+resume and the command line work for any `pinojax.problems.Problem`, and it imports no MuJoCo.
+
+    f1(x) = x_1,   g(x) = 1 + 9 / (n - 1) * sum_{i >= 2} x_i,   f2(x) = g (1 - sqrt(f1 / g))
+
+Both are minimized; the fitness is (-f1, -f2). The Pareto front is f2 = 1 - sqrt(f1), at g = 1.
+Use it as `--problem zdt_problem:make` with this folder on the Python path.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+from pinojax.ga import non_dominated_mask
+from pinojax.genome import GenomeLayout, Segment
+
+GENES = 8
+
+
+class ZDT1:
+    name = "zdt1"
+    objectives = ("f1", "f2")
+
+    def __init__(self, genes: int = GENES):
+        self.genome = GenomeLayout((Segment("x", genes, 0.0, 1.0, "-", "decision variables"),))
+
+    def sample_conditions(self, key, count):
+        return None  # deterministic
+
+    def evaluate(self, population, conditions=None):
+        f1 = population[:, 0]
+        g = 1.0 + 9.0 * jnp.mean(population[:, 1:], axis=1)
+        return {"f": jnp.stack([f1, g * (1.0 - jnp.sqrt(f1 / g))], axis=1)}
+
+    def fitness(self, metrics):
+        return -metrics["f"]
+
+    def summary(self, fitness, metrics, population):
+        return {"zdt/f1_min": jnp.min(metrics["f"][:, 0]), "zdt/f2_min": jnp.min(metrics["f"][:, 1]),
+                "zdt/non_dominated": jnp.sum(non_dominated_mask(fitness))}
+
+    def fingerprint(self):
+        return {"genome": self.genome.fingerprint()}
+
+    def write_solution(self, folder: Path, genes, fitness, *, seed):
+        folder.mkdir(parents=True, exist_ok=True)
+        f = np.asarray(self.evaluate(jnp.asarray(genes)[None])["f"][0], dtype=float)
+        best = {"fitness": float(np.asarray(fitness)[0]), "objective": self.objectives[0],
+                "objectives": dict(zip(self.objectives, np.asarray(fitness, float).tolist())),
+                "f": f.tolist(), "seed": seed, "genes": np.asarray(genes).tolist()}
+        (folder / "genome.json").write_text(json.dumps(best, indent=2))
+        return best
+
+    def figures(self, out_dir, history):
+        pass
+
+    def show(self, run_dir, *, video=True, log=print):
+        best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())
+        log(f"best f = {best['f']}")
+        return best
+
+
+def make(config) -> ZDT1:
+    unknown = set(config.objectives) - set(ZDT1.objectives)
+    if unknown:
+        raise ValueError(f"unknown objective {', '.join(sorted(unknown))}; ZDT1 has f1, f2")
+    return ZDT1()
