@@ -43,12 +43,12 @@ import mujoco.rollout
 import numpy as np
 import tyro
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
-from mujoco import mjx
 
 from pinojax import cli, morphology, rollout
+from pinojax._mjx import mjx
 from pinojax.config import SimConfig
-from pinojax.io.results import versions
 from pinojax.control import cpg_walker
+from pinojax.io.results import versions
 from pinojax.replay import initial_state_native
 from pinojax.robots import BIPED10, Layout, biped10
 

@@ -75,16 +75,34 @@ class UsageError(Exception):
     """A command line that cannot be parsed; the message is one line."""
 
 
+_BOX = "│┃|"
+_RULES = set("─━═-+╭╮╰╯ ")
+
+
 def _one_line(text: str) -> str:
-    """tyro's boxed error message as one line: the box's first paragraph."""
+    """tyro's error message as one line: the paragraph after the title, without the help hint.
+
+    tyro draws a box where the terminal has box characters (the title in its top border) and
+    otherwise separates title, message and hint by rules of dashes."""
     text = re.sub(r"\x1b\[[0-9;]*m", "", text)
-    parts = []
-    for line in text.splitlines()[1:]:  # the first line is the box's title
-        inner = line.strip().strip("│").strip()
-        if not inner.strip("─╰╯ "):  # a rule or the bottom of the box
-            break
-        parts.append(inner)
-    return " ".join(parts) or text.strip()
+    paragraphs, current, titled = [], [], False
+    for line in text.splitlines():
+        if line.lstrip().startswith("╭"):  # the box's top border holds the title
+            titled = True
+            continue
+        inner = line.strip().strip(_BOX).strip()
+        if not inner or set(inner) <= _RULES:
+            if current:
+                paragraphs.append(" ".join(current))
+            current = []
+            continue
+        current.append(inner)
+    if current:
+        paragraphs.append(" ".join(current))
+    paragraphs = [p for p in paragraphs if not p.startswith("For full helptext")]
+    if not titled and len(paragraphs) > 1:
+        paragraphs = paragraphs[1:]  # the first is the title
+    return paragraphs[0] if paragraphs else " ".join(text.split())
 
 
 def parse(cls, argv, *, default=None, prog: str):
@@ -98,6 +116,8 @@ def parse(cls, argv, *, default=None, prog: str):
         if exit_.code in (0, None):
             raise
         raise UsageError(_one_line(captured.getvalue())) from None
+    except ValueError as error:  # a dataclass's own check that tyro passes on
+        raise UsageError(str(error)) from None
 
 
 def fail(prog: str, message: str) -> NoReturn:
@@ -211,9 +231,17 @@ def coevolve_main(argv=None) -> int:
                             progress=not args.no_progress, render=not args.no_render)
     except (UsageError, ValueError, OSError) as error:
         fail(prog, str(error))
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+    except KeyboardInterrupt:  # a second Ctrl-C, or one before the loop began
+        print(f"{prog}: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
+    except Exception as error:
+        from pinojax.runner import RunStopped
+
+        if not isinstance(error, RunStopped):
+            raise
+        # A scheduler tells a stopped run from a finished one by the status: 128 + signal
+        print(f"{prog}: {error}", file=sys.stderr)
+        raise SystemExit(error.exit_status) from None
     import jax
 
     if jax.process_index() == 0:

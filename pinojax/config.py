@@ -13,11 +13,29 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
 import jax
 import tyro
+
+def check_ranges(config, ranges: dict) -> None:
+    """Raise a one-line ValueError unless every field named in `ranges` {name: (low, high)} is
+    a finite number within its closed range. Traced values (a vmapped sweep) are skipped."""
+    for name, (low, high) in ranges.items():
+        value = getattr(config, name)
+        if isinstance(value, (str, bool)) or value is None:
+            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+        if not isinstance(value, (int, float)):
+            continue
+        if not (math.isfinite(value) and low <= value <= high):
+            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value}")
+
+
+#: Longest episode, in control steps, that the int32 step counters can count.
+MAX_CONTROL_STEPS = 2**31 - 1
+
 
 def _aliases(*names):
     """A field's extra command-line spellings, besides the one generated from its name."""
@@ -91,12 +109,14 @@ class SimConfig:
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; choose one of "
                              f"{', '.join(INTEGRATORS)}")
-        for name in ("timestep_s", "episode_s", "chunk_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        for name in ("control_every", "solver_iterations", "line_search_iterations"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        check_ranges(self, SIM_RANGES)
+        if self.push_earliest_fraction > self.push_latest_fraction:
+            raise ValueError(f"push_earliest_fraction ({self.push_earliest_fraction}) is after "
+                             f"push_latest_fraction ({self.push_latest_fraction})")
+        if self.control_steps > MAX_CONTROL_STEPS:
+            raise ValueError(f"an episode of {self.episode_s} s at {self.control_dt_s} s per "
+                             f"control step has {self.control_steps} steps, more than "
+                             f"{MAX_CONTROL_STEPS}")
 
     @property
     def control_dt_s(self) -> float:
@@ -116,6 +136,21 @@ class SimConfig:
     def control_steps(self) -> int:
         return self.num_chunks * self.control_steps_per_chunk
 
+
+SIM_RANGES = {
+    "timestep_s": (1e-6, 0.1), "episode_s": (1e-3, 3600.0), "control_every": (1, 1000),
+    "chunk_s": (1e-6, 3600.0), "solver_iterations": (1, 1000),
+    "line_search_iterations": (1, 1000), "stall_time_s": (1e-3, 1e12),
+    "stall_distance_m": (0.0, 100.0), "fall_clearance_m": (-1e12, 1.0),
+    "initial_penetration_m": (-0.1, 0.1), "max_speed": (1e-3, 1e12),
+    "upright_tilt_deg": (0.0, 180.0), "upright_height_fraction": (0.0, 1.0),
+    "step_clearance_m": (0.0, 1.0), "touchdown_height_m": (0.0, 1.0),
+    "walk_min_steps": (0, 10**6), "walk_min_speed_m_s": (-10.0, 10.0),
+    "push_max_m_s": (0.0, 10.0), "push_earliest_fraction": (0.0, 1.0),
+    "push_latest_fraction": (0.0, 1.0), "walk_pace_m_s": (1e-6, 100.0),
+}
+"""The closed range every numeric SimConfig field must lie in (finite, physically sane, and
+countable by the rollout's int32 counters)."""
 
 SIM_PRESETS = {
     # The paper's setting: RK4 at 0.2 ms for 5 s.
@@ -156,20 +191,11 @@ class GAConfig:
     """BLX-alpha extension of the parents' interval beyond each parent (eq. 7-8)."""
 
     def __post_init__(self):
-        if isinstance(self.population_size, int) and self.population_size < 2:
-            raise ValueError(f"population size must be at least 2, got {self.population_size}")
-        if not 0 <= self.num_elites < self.population_size:
-            raise ValueError(f"elites must be in [0, population size), got {self.num_elites}")
-        if self.tournament_size < 1:
-            raise ValueError(f"tournament size must be at least 1, got {self.tournament_size}")
-        for name in ("crossover_rate", "mutation_rate"):
-            value = getattr(self, name)
-            if isinstance(value, (int, float)) and not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name.replace('_', ' ')} must be in [0, 1], got {value}")
-        for name in ("mutation_scale", "blx_alpha"):
-            value = getattr(self, name)
-            if isinstance(value, (int, float)) and value < 0:
-                raise ValueError(f"{name.replace('_', ' ')} must be non-negative, got {value}")
+        check_ranges(self, {
+            "population_size": (2, 10**8), "num_elites": (0, self.population_size - 1),
+            "tournament_size": (1, 10**6), "crossover_rate": (0.0, 1.0),
+            "mutation_rate": (0.0, 1.0), "mutation_scale": (0.0, 10.0), "blx_alpha": (0.0, 10.0),
+        })
 
 
 @dataclasses.dataclass(frozen=True)
@@ -207,17 +233,13 @@ class RunConfig:
         object.__setattr__(self, "objectives", tuple(self.objectives))
         if not self.objectives:
             raise ValueError("give at least one objective")
-        if self.generations < 1:
-            raise ValueError(f"generations must be at least 1, got {self.generations}")
-        if self.seeds < 1:
-            raise ValueError(f"seeds must be at least 1, got {self.seeds}")
-        if self.devices < 1:
-            raise ValueError(f"devices must be at least 1, got {self.devices}")
+        check_ranges(self, {
+            "generations": (1, 10**9), "seeds": (1, 10**5), "checkpoint_every": (1, 10**9),
+            "devices": (1, 10**5), "seed": (0, 2**31 - 1 - self.seeds),
+        })
         if self.devices > 1 and self.ga.population_size % self.devices:
             raise ValueError(f"population size {self.ga.population_size} is not divisible by "
                              f"{self.devices} devices")
-        if self.checkpoint_every < 1:
-            raise ValueError(f"checkpoint interval must be at least 1, got {self.checkpoint_every}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -23,7 +23,7 @@ import functools
 import jax
 import jax.numpy as jnp
 import mujoco
-from mujoco import mjx
+from pinojax._mjx import mjx
 
 from pinojax import gait
 from pinojax.config import SimConfig

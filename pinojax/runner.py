@@ -22,9 +22,10 @@ from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from pinojax import evolve, problems
+from pinojax.ga import selection
 from pinojax.config import PRESETS, GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
 from pinojax.io import results
-from pinojax.io.checkpoint import Checkpointer
+from pinojax.io.checkpoint import Checkpointer, CheckpointError
 
 
 def _initial_states(seed: int, seeds: int, population_size: int, genome_size: int,
@@ -47,11 +48,29 @@ def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
     return dataclasses.replace(states, population=population, best_genome=population[:, 0])
 
 
+class RunStopped(Exception):
+    """A run stopped by SIGINT or SIGTERM before its last generation, after saving a checkpoint
+    of the last finished one (and its results so far); `--resume` continues it exactly."""
+
+    def __init__(self, folder: Path, generation: int, signal_number: int):
+        self.folder, self.generation, self.signal_number = folder, generation, signal_number
+        name = signal.Signals(signal_number).name
+        super().__init__(f"stopped by {name} at generation {generation}; continue with "
+                         f"--resume {folder}")
+
+    @property
+    def exit_status(self) -> int:
+        """The shell's convention for a process ended by a signal: 128 + its number (130 for
+        SIGINT, 143 for SIGTERM)."""
+        return 128 + self.signal_number
+
+
 class _StopRequest:
     """Turns SIGINT/SIGTERM into a flag the loop checks between generations."""
 
     def __init__(self):
         self.requested = False
+        self.signal_number = None
         self._previous = {}
 
     def __enter__(self):
@@ -65,7 +84,7 @@ class _StopRequest:
     def _handle(self, signum, frame):
         if self.requested:  # a second Ctrl-C: stop now
             raise KeyboardInterrupt
-        self.requested = True
+        self.requested, self.signal_number = True, signum
 
     def __exit__(self, *exc):
         for sig, handler in self._previous.items():
@@ -170,7 +189,12 @@ def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
 
 def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = True,
         render: bool = False, log=print) -> Path:
-    """Run (or resume) the co-evolution described by `config` in `out_dir`; returns the folder."""
+    """Run (or resume) the evolution described by `config` in `out_dir`; returns the folder.
+
+    Every setting is checked before anything is written; a new run saves a checkpoint of
+    generation 0 before compiling, so it can be resumed from the moment it exists. A run
+    stopped by SIGINT or SIGTERM saves a checkpoint and its results, then raises RunStopped.
+    """
     out_dir = Path(out_dir)
     _check_processes(config.devices)
     primary = jax.process_index() == 0  # the process that writes files other than checkpoints
@@ -178,17 +202,42 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         def log(*args, **kwargs):
             pass
     problem = problems.make(config)
+    selection.get(config.ga.selection)
+    sharding = state_sharding(config.devices)
     metadata = config.fingerprint(problem.fingerprint())
-    # A resumed run's state comes from its checkpoint: the template only gives the shapes.
-    template = (_initial_states(config.seed, config.seeds, config.ga.population_size,
-                                problem.genome.size, len(problem.objectives)) if resume
-                else initial_state(config, problem))
+    checkpointer = None
+    fresh = None if resume else initial_state(config, problem)  # reads --initial-population
 
     if resume:
         checkpointer = Checkpointer(out_dir, metadata)
+        if not (out_dir / "config.json").is_file():
+            raise CheckpointError(f"{out_dir} is not a pinojax run folder (no config.json)")
+        if not checkpointer.generations():
+            log(f"warning: {out_dir} has no checkpoint yet (stopped before its first one): "
+                "starting it over from generation 0")
+            resume = False
+            if primary:
+                results.clear_history(out_dir)
+    if resume:
+        # The state comes from the checkpoint: the template only gives the shapes.
+        template = _initial_states(config.seed, config.seeds, config.ga.population_size,
+                                   problem.genome.size, len(problem.objectives))
         start, state = checkpointer.restore(template)
+        if start >= config.generations:
+            log(f"warning: {out_dir} is at generation {start} already, not before "
+                f"--generations {config.generations}: nothing to do")
+            checkpointer.close()
+            return out_dir
         history = results.read_history(out_dir, before_generation=start) if primary else []
+        if primary and start > 0 and not history:
+            log(f"warning: {out_dir / results.HISTORY} is missing or empty: the history of "
+                f"generations 0-{start - 1} is lost, it restarts at generation {start}")
         log(f"resuming {out_dir} at generation {start} of {config.generations}")
+        state = place(state, sharding)
+    elif checkpointer is not None:  # a folder without checkpoints, started over
+        start, history = 0, []
+        state = place(initial_state(config, problem), sharding)
+        checkpointer.save(0, state)
     else:
         error = None
         if primary:
@@ -200,10 +249,11 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
             raise error or FileExistsError(f"process 0 could not create the run folder "
                                            f"{out_dir}; see its message")
         checkpointer = Checkpointer(out_dir, metadata)
-        start, state, history = 0, template, []
+        start, history = 0, []
+        state = place(fresh, sharding)
+        checkpointer.save(0, state)  # resumable from the start, even if compiling fails
 
     compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices)
-    state = place(state, state_sharding(config.devices))
     log(f"{'reused' if compile_time.reused else 'compiled'} the generation step "
         f"{'compiled earlier in this process ' if compile_time.reused else ''}in "
         f"{compile_time.total_s:.1f} s (tracing {compile_time.trace_s:.1f} s, XLA "
@@ -227,21 +277,22 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
             if generation % config.checkpoint_every == 0 or generation == config.generations:
                 checkpointer.save(generation, state)
             _update_bar(bar, rows, wall)
-        if generation < config.generations:  # stopped by a request
+        stopped = (RunStopped(out_dir, generation, stop.signal_number)
+                   if generation < config.generations else None)
+        if stopped is not None:
             checkpointer.save(generation, state)
-            log(f"\nstopped at generation {generation}; continue with --resume {out_dir}")
     if bar is not None:
         bar.close()
     checkpointer.close()
     if jax.process_count() > 1:  # process 0 writes the results: every process sends its shards
         state = dataclasses.replace(
             state, population=multihost_utils.process_allgather(state.population, tiled=True))
-    if not primary:
-        return out_dir
-
-    results.write_results(out_dir, problem, state, history, config)
-    if render:  # the biped skips its video (one logged line) where OpenGL is missing
-        problem.show(out_dir, video=True, log=log)
+    if primary:
+        results.write_results(out_dir, problem, state, history, config)
+        if render and stopped is None:  # the biped skips its video where OpenGL is missing
+            problem.show(out_dir, video=True, log=log)
+    if stopped is not None:
+        raise stopped
     return out_dir
 
 

@@ -73,18 +73,29 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     the run) or, in a run of several seeds, seeds/seed-<k>.
     """
     folder = Path(run_dir)
+    if folder.exists() and not folder.is_dir():
+        raise CheckpointError(f"{folder} is a file, not a pinojax run folder")
     if not folder.is_dir():
         raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
     config = RunConfig.load(folder)
     best = results.load_best(folder, best_dir)
+    genes = best.get("genes")
+    size = problem_for(config.sim).genome.size
+    if (not isinstance(genes, list) or len(genes) != size
+            or not all(isinstance(g, (int, float)) for g in genes)
+            or not isinstance(best.get("episode"), dict)):
+        raise CheckpointError(f"{folder / best_dir / 'genome.json'} holds no genome of this "
+                              f"robot (expected 'genes', a list of {size} numbers, and "
+                              "'episode')")
     path = folder / best_dir / "trajectory.npz"
     if not path.is_file():
         raise CheckpointError(f"{folder} has no best/trajectory.npz; has the run finished?")
     try:
         with np.load(path) as npz:
             trajectory = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError) as error:
-        raise CheckpointError(f"{path} is not a readable trajectory ({error})") from None
+    except Exception as error:  # a truncated zip raises zipfile.BadZipFile, EOFError, ...
+        raise CheckpointError(f"{path} is not a readable trajectory "
+                              f"({type(error).__name__}: {error})") from None
     missing = {"time_s", "qpos", "joint_angles_rad", "foot_force_per_weight",
                "alive"} - set(trajectory)
     if missing:

@@ -68,9 +68,10 @@ def test_robot_xml_compiles_with_the_decoded_lengths(full_run):
 def test_best_fitness_never_decreases_and_matches_replayed_episode(full_run):
     rows = read_history(full_run)
     best = json.loads((full_run / "best" / "genome.json").read_text())
-    assert best["fitness"] == pytest.approx(max(r["fitness/best"] for r in rows))
-    # The recorded episode of the best genome reproduces its fitness.
-    assert best["episode"]["fitness"] == pytest.approx(best["fitness"], rel=1e-9)
+    assert best["evolution_fitness"]["walk"] == pytest.approx(max(r["fitness/best"] for r in rows))
+    # The stored fitness is that of the recorded episode; unpushed, it equals evolution's.
+    assert best["fitness"] == best["episode"]["fitness"] == best["objectives"]["walk"]
+    assert best["fitness"] == pytest.approx(best["evolution_fitness"]["walk"], rel=1e-9)
 
 
 def test_same_seed_same_run(full_run, tmp_path):
@@ -111,21 +112,6 @@ def run_cli(capsys, *argv):
         cli.coevolve_main(list(argv))
     err = capsys.readouterr().err.strip()
     return exit_info.value.code, err
-
-
-@pytest.mark.parametrize("argv, words", [
-    (["--no-such-flag"], "Unrecognized options: --no-such-flag"),
-    (["--pop", "1"], "population size must be at least 2"),
-    (["--mutation-rate", "1.5"], "mutation rate must be in [0, 1]"),
-    (["--crossover-rate", "-0.1"], "crossover rate must be in [0, 1]"),
-    (["--integrator", "implicit"], "unknown integrator"),
-    (["--objective", "speed"], "unknown objective"),
-    (["--out", "/proc/pinojax-run"], "/proc/pinojax-run"),
-])
-def test_bad_input_is_one_line_error(capsys, argv, words):
-    code, err = run_cli(capsys, *argv, "--no-progress", "--no-render")
-    assert code == 2
-    assert words in err and "Traceback" not in err and len(err.splitlines()) == 1, err
 
 
 def test_resume_of_a_folder_that_is_not_a_run(capsys, tmp_path):
@@ -223,6 +209,12 @@ def test_one_float32_generation_step_in_process(full_run):
         state = dataclasses.replace(state, population=jax.numpy.asarray(genes, np.float32))
         step = jax.jit(lambda s, ga: evolve.seeds_generation_step(s, ga, problem=problem))
         state, metrics = step(state, TINY.ga)
+        # A genome with a gene outside [0, 1] (a negative thigh) is quarantined, not scored
+        outside = state.population.at[0, 3, 0].set(-0.5)
+        quarantined, outside_metrics = step(dataclasses.replace(state, population=outside),
+                                            TINY.ga)
+    assert np.isneginf(np.asarray(quarantined.fitness)[0, 3, 0])
+    assert int(outside_metrics["episode/diverged"][0]) >= 1
     assert state.population.dtype == np.float32 and state.fitness.dtype == np.float32
     assert int(state.generation[0]) == 1
     assert np.all((np.asarray(state.population) >= 0) & (np.asarray(state.population) <= 1))

@@ -123,9 +123,19 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
         missing = [f for f in fields if _flag(f) not in text]
         assert not missing, (name, missing)
     # Each flag sets its field (a value other than the default, of the field's type)
+    from pinojax.config import SIM_RANGES
+
     for field in fields:
         default = getattr(SimConfig(), field)
-        value = {"integrator": "rk4"}.get(field, str(default * 2 if default else 1))
+        if field == "integrator":
+            value = "rk4"
+        elif isinstance(default, int):
+            value = str(default + 1)
+        else:  # between the default and the top of the field's range
+            high = min(SIM_RANGES[field][1], 2 * default if default > 0 else 1.0)
+            value = str((default + high) / 2 if default != high else default / 2)
+            if field == "push_earliest_fraction":
+                value = "0.5"  # stays before push_latest_fraction
         parsed = cli.parse(cli.Coevolve, [_flag(field), value], prog="coevolve").config.sim
         assert getattr(parsed, field) != default, field
         # fidelity's candidates name settings by field

@@ -2,6 +2,7 @@
 gives the single-device results."""
 
 import csv
+import dataclasses
 import os
 import socket
 import subprocess
@@ -13,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import cli, problems, runner
+from pinojax import problems, runner
 from pinojax.io.checkpoint import restore_checkpoint
 
 pytestmark = pytest.mark.slow  # separate processes: deselect with -m "not slow"
@@ -23,8 +24,6 @@ GENERATIONS, POPULATION, SEEDS = 3, 8, 2
 RUN_FLAGS = ["--pop", str(POPULATION), "--generations", str(GENERATIONS), "--seeds", str(SEEDS),
              "--timestep-s", "0.002", "--episode-s", "0.3", "--solver-iterations", "4",
              "--ls-iterations", "8"]
-#: The two-process run: four devices in all, a checkpoint before the last one.
-SHARDING_FLAGS = ["--devices", "4", "--checkpoint-every", "2"]
 
 SCRIPT = textwrap.dedent(f"""
     import sys
@@ -78,18 +77,42 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_two_processes_equal_single_device(single_device, tmp_path):
+#: The two-process run evolves ZDT1 (tests/zdt_problem.py): what it checks (jax.distributed,
+#: process 0 writing the results, checkpoints of a population split over processes) does not
+#: depend on the problem, and ZDT1 compiles in a second where the biped takes a minute.
+ZDT_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop", "16",
+             "--generations", str(GENERATIONS), "--seeds", str(SEEDS), "--checkpoint-every", "2",
+             "--no-render", "--no-progress"]
+
+
+def _zdt_env(host_devices: int) -> dict:
+    tests = os.path.dirname(os.path.abspath(__file__))
+    return dict(_env(host_devices), PYTHONPATH=os.pathsep.join(
+        [tests, os.environ.get("PYTHONPATH", "")]))
+
+
+def _read_rows(folder) -> list[dict]:
+    with (folder / "history.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_two_processes_equal_single_device(tmp_path):
     """`coevolve --distributed` in two processes of two devices each: the same history, and a
     checkpoint of the same population, as one device."""
-    run = tmp_path / "run"
+    reference, run = tmp_path / "reference", tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "pinojax", "coevolve", *ZDT_FLAGS, "--out",
+                           str(reference)], env=_zdt_env(1), capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
     port = _free_port()
     processes = [subprocess.Popen(
-        [sys.executable, "-m", "pinojax", "coevolve", *RUN_FLAGS, *SHARDING_FLAGS,
+        [sys.executable, "-m", "pinojax", "coevolve", *ZDT_FLAGS, "--devices", "4",
          "--coordinator", f"localhost:{port}", "--num-processes", "2", "--process-id", str(i),
-         "--out", str(run), "--no-render", "--no-progress"],
-        env=_env(2), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (0, 1)]
+         "--out", str(run)],
+        env=_zdt_env(2), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for i in (0, 1)]
     try:
-        outputs = [p.communicate(timeout=900) for p in processes]
+        outputs = [p.communicate(timeout=600) for p in processes]
     finally:
         for p in processes:
             p.kill()
@@ -97,17 +120,15 @@ def test_two_processes_equal_single_device(single_device, tmp_path):
         assert p.returncode == 0, err[-3000:]
     assert "results in" in outputs[0][0] and "results in" not in outputs[1][0]
 
-    with (run / "history.csv").open() as f:
-        rows = list(csv.DictReader(f))
+    rows, expected = _read_rows(run), _read_rows(reference)
     assert len(rows) == GENERATIONS * SEEDS  # written once, by process 0
-    mean = np.zeros((GENERATIONS, SEEDS))
-    for row in rows:
-        mean[int(float(row["generation"])), int(float(row["seed"]))] = float(row["fitness/mean"])
-    expected = single_device[1]
-    np.testing.assert_allclose(mean, expected["fitness_mean"], rtol=1e-5, atol=1e-6)
+    for column in ("fitness/best", "fitness/mean", "fitness/f2_mean", "zdt/non_dominated"):
+        np.testing.assert_allclose([float(r[column]) for r in rows],
+                                   [float(r[column]) for r in expected], rtol=1e-5, atol=1e-6)
 
     config = runner.load_config(run)
-    assert config == cli.parse_coevolve(RUN_FLAGS + SHARDING_FLAGS).config
+    assert config == dataclasses.replace(runner.load_config(reference), devices=4)
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     problem = problems.make(config)
 
     def float32(x):  # the run's dtype; this test process runs in x64
@@ -115,8 +136,9 @@ def test_two_processes_equal_single_device(single_device, tmp_path):
                 if jnp.issubdtype(x.dtype, jnp.floating) else x)
 
     template = jax.tree_util.tree_map(float32, runner.initial_state(config, problem))
-    generation, state = restore_checkpoint(run, template,
-                                           config.fingerprint(problem.fingerprint()))
+    metadata = config.fingerprint(problem.fingerprint())
+    generation, state = restore_checkpoint(run, template, metadata)
+    _, single = restore_checkpoint(reference, template, metadata)
     assert generation == GENERATIONS
-    np.testing.assert_allclose(np.asarray(state.population), expected["population"],
+    np.testing.assert_allclose(np.asarray(state.population), np.asarray(single.population),
                                rtol=1e-5, atol=1e-6)

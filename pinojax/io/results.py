@@ -47,14 +47,19 @@ def create_run_folder(out_dir, config: dict) -> Path:
     if (out_dir / "config.json").exists():
         raise FileExistsError(f"{out_dir} already holds a run; resume it with --resume {out_dir} "
                               "or choose another --out")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise FileExistsError(f"{out_dir} is a file, not a folder; choose another --out")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         if any(out_dir.iterdir()):
             raise FileExistsError(f"{out_dir} is not empty; choose another --out")
         (out_dir / "config.json").write_text(json.dumps(
             {"config": config, "versions": versions()}, indent=2))
-    except PermissionError:
-        raise PermissionError(f"cannot write to {out_dir}: permission denied") from None
+    except FileExistsError:
+        raise
+    except OSError as error:  # no permission, a read-only or virtual file system, a file on the way
+        raise OSError(f"cannot create the run folder {out_dir}: "
+                      f"{error.strerror or error}") from None
     return out_dir
 
 
@@ -83,21 +88,31 @@ def append_history(out_dir, rows: list[dict]) -> None:
 
 
 def read_history(out_dir, before_generation: int | None = None) -> list[dict]:
-    """Rows of history.csv (as floats); with before_generation, later rows are dropped from
-    the file too, so that a resumed run rewrites them exactly once."""
+    """Rows of history.csv, values as floats; with before_generation, later rows are dropped
+    from the file too (kept rows are rewritten as they were), so that a resumed run rewrites
+    them exactly once. A one-line ValueError names the file if it cannot be read."""
     path = Path(out_dir) / HISTORY
     if not path.exists():
         return []
-    with path.open(newline="") as f:
-        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    try:
+        with path.open(newline="") as f:
+            raw = list(csv.DictReader(f))
+        rows = [{k: float(v) for k, v in row.items()} for row in raw]
+    except (OSError, ValueError, TypeError, csv.Error) as error:
+        raise ValueError(f"cannot read {path}: {error}") from None
     if before_generation is not None:
-        kept = [r for r in rows if r["generation"] < before_generation]
+        kept = [i for i, r in enumerate(rows) if r["generation"] < before_generation]
         if len(kept) != len(rows):
             path.unlink()
             if kept:
-                append_history(out_dir, kept)
-        rows = kept
+                append_history(out_dir, [raw[i] for i in kept])
+        rows = [rows[i] for i in kept]
     return rows
+
+
+def clear_history(out_dir) -> None:
+    """Remove history.csv (a run that starts over)."""
+    (Path(out_dir) / HISTORY).unlink(missing_ok=True)
 
 
 POPULATION = "population.json"
@@ -128,11 +143,19 @@ def read_population(path, genome) -> np.ndarray:
 
 
 def load_best(run_dir, best_dir: str = "best") -> dict:
+    """best/genome.json (or `best_dir`'s) of a run; a one-line ValueError naming the file if it
+    is missing or not a JSON object."""
     path = Path(run_dir) / best_dir / "genome.json"
     if not path.is_file():
         raise CheckpointError(f"{run_dir} has no {best_dir}/genome.json; has the run finished a "
                               "generation?")
-    return json.loads(path.read_text())
+    try:
+        best = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise CheckpointError(f"cannot read {path}: {error}") from None
+    if not isinstance(best, dict):
+        raise CheckpointError(f"{path} is not a genome.json (a JSON object)")
+    return best
 
 
 def write_results(out_dir, problem, state, history: list[dict], config) -> dict:

@@ -172,14 +172,21 @@ class CoevolutionProblem:
     def evaluate(self, population: jax.Array,
                  pushes: rollout.Push | None = None) -> rollout.EpisodeMetrics:
         """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout, each robot
-        pushed as `pushes` (P,) says (none if None)."""
+        pushed as `pushes` (P,) says (none if None).
+
+        A genome with a gene outside [0, 1] (or not finite), which the GA never makes but a
+        caller may, decodes to a body outside the layout's ranges (a negative link length):
+        it is flagged `diverged`, so it scores -inf whatever its episode did.
+        """
+        outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
         phenotype = jax.vmap(self.decode)(population.astype(self.model.opt.timestep.dtype))
         with jax.named_scope("build_models"):
             edit = functools.partial(self.robot.edit_fields, self.model, self.index)
             models, in_axes = morphology.build_models(self.model, edit, phenotype.lengths_m)
-        return rollout.simulate_population(models, in_axes, self.layout, self.sim,
-                                           self.controller, phenotype.controller,
-                                           phenotype.initial, push=pushes, **self.pd_gains)
+        metrics = rollout.simulate_population(models, in_axes, self.layout, self.sim,
+                                              self.controller, phenotype.controller,
+                                              phenotype.initial, push=pushes, **self.pd_gains)
+        return dataclasses.replace(metrics, diverged=metrics.diverged | outside)
 
     def fitness(self, metrics: rollout.EpisodeMetrics) -> jax.Array:
         """(P, K) scores of the episodes under `self.objectives`; diverged robots get -inf."""
@@ -236,9 +243,10 @@ class CoevolutionProblem:
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """genome.json, robot.xml and trajectory.npz of one genome in `folder`.
 
-        `fitness` (K,) is the genome's score in the evaluation that made it the best (under that
-        generation's push, if pushes are on); `episode` in genome.json is its recorded episode
-        without a push, and `episode.fitness` that episode's score.
+        genome.json's `fitness` and `objectives` are the scores of the episode recorded in
+        trajectory.npz (unpushed), the one `show` replays; `evolution_fitness` is `fitness`
+        (K,) as given: the score in the evaluation that made the genome the best (under that
+        generation's push, if pushes are on, and rounded in its batch).
         """
         genes = np.asarray(genes)
         record, metrics = self.jit_trajectory(jnp.asarray(genes))
@@ -254,9 +262,10 @@ class CoevolutionProblem:
 
         lengths = np.asarray(self.lengths(jnp.asarray(genes)), dtype=float)
         best = {
-            "fitness": float(fitness[0]),
+            "fitness": float(episode_fitness[0]),
             "objective": self.objectives[0],
-            "objectives": dict(zip(self.objectives, fitness.tolist())),
+            "objectives": dict(zip(self.objectives, episode_fitness.tolist())),
+            "evolution_fitness": dict(zip(self.objectives, fitness.tolist())),
             "seed": seed,
             "genes": genes.tolist(),
             "decoded": self.genome.to_dict(genes),

@@ -12,7 +12,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import mujoco
-from mujoco import mjx
+from pinojax._mjx import mjx
 
 from pinojax.robots import biped10
 
