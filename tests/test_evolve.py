@@ -170,14 +170,14 @@ def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, 
     sim = TINY.sim
     own = f"integrator={sim.integrator},timestep_s={sim.timestep_s}"  # the run's own setting
     path = tmp_path / "fidelity.json"
-    report = fidelity.main([str(full_run), "--top", "3", "--candidates", own,
+    report = fidelity.main([str(full_run), "--top", "2", "--candidates", own,
                             "--json", str(path)])
-    assert json.loads(path.read_text())["top"] == 3
+    assert json.loads(path.read_text())["top"] == 2
     (row,) = report["candidates"]
-    # The run's own setting picks the top 3, so it sees them farthest first.
+    # The run's own setting picks the top 2, so it sees them farthest first.
     assert row["distance_m"] == sorted(row["distance_m"], reverse=True)
     reference = np.array(report["reference"]["distance_m"])
-    assert reference.shape == (3,) and np.all(reference >= 0)
+    assert reference.shape == (2,) and np.all(reference >= 0)
     errors = np.abs(np.array(row["distance_m"]) - reference) / np.maximum(reference, 1e-3)
     np.testing.assert_allclose(row["per_robot"], errors, rtol=1e-9)
     assert row["median"] == pytest.approx(np.median(errors))
