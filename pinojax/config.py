@@ -270,12 +270,13 @@ class RunConfig:
         except (ValueError, KeyError, TypeError) as error:
             raise ConfigError(f"{path} is not a readable pinojax config ({error})") from None
 
-    def fingerprint(self, genome_fingerprint) -> dict:
-        """What a checkpoint must share with this config to be resumed by it."""
+    def fingerprint(self, problem_fingerprint) -> dict:
+        """What a checkpoint must share with this config to be resumed by it; the problem's
+        own settings (its genome layout, the simulation) come in `problem_fingerprint`."""
         return {"problem": self.problem, "objectives": list(self.objectives),
                 "population_size": self.ga.population_size, "num_elites": self.ga.num_elites,
                 "selection": self.ga.selection, "seed": self.seed, "seeds": self.seeds,
-                "genome": genome_fingerprint, "sim": dataclasses.asdict(self.sim)}
+                "problem_settings": problem_fingerprint}
 
 
 class ConfigError(ValueError):

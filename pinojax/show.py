@@ -37,7 +37,7 @@ from pinojax import replay
 from pinojax.config import RunConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import CheckpointError
-from pinojax.problems.coevolution import problem_for
+from pinojax.problems.coevolution import LAYOUT, problem_for
 
 VIDEO_FPS = 30.0
 AFTER_STOP_S = 0.5
@@ -80,7 +80,7 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     config = RunConfig.load(folder)
     best = results.load_best(folder, best_dir)
     genes = best.get("genes")
-    size = problem_for(config.sim).genome.size
+    size = LAYOUT.size
     if (not isinstance(genes, list) or len(genes) != size
             or not all(isinstance(g, (int, float)) for g in genes)
             or not isinstance(best.get("episode"), dict)):

@@ -22,6 +22,7 @@ import numpy as np
 from pinojax import gait, morphology, objectives, rollout
 from pinojax.config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
+from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.io import mjcf
 from pinojax.robots import BIPED10, Layout, Robot, biped10
@@ -195,7 +196,7 @@ class CoevolutionProblem:
     def summary(self, fitness, metrics: rollout.EpisodeMetrics, population) -> dict:
         """Episode, gait and morphology columns of one generation (of its best genome by the
         first objective, and of the whole population)."""
-        best = jnp.argmax(jnp.where(jnp.isfinite(fitness[:, 0]), fitness[:, 0], -jnp.inf))
+        best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
         lengths = jax.vmap(self.lengths)(population)
         walking = gait.walks(metrics, self.sim)
         out = {
