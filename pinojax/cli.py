@@ -8,6 +8,7 @@
 
 import argparse
 import contextlib
+import csv
 import dataclasses
 import io
 import os
@@ -253,6 +254,14 @@ def _print_summary(folder: Path) -> None:
     from pinojax.io import results
 
     best = results.load_best(folder)
+    front = folder / results.PARETO
+    if front.is_file():  # a multi-objective run
+        with front.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        walkers = ""
+        if rows and "walks" in rows[0]:
+            walkers = f", {sum(row['walks'] == 'True' for row in rows)} of them walk"
+        print(f"final front: {len(rows)} non-dominated genomes{walkers} ({front})")
     if "episode" not in best:  # a problem other than a robot's: its best score
         print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
         print(f"results in {folder}")

@@ -44,6 +44,8 @@ def _aliases(*names):
 #: Integrator names here -> their spelling in MJCF (`<option integrator=...>`).
 MJCF_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}
 INTEGRATORS = tuple(MJCF_INTEGRATORS)
+#: The evolution algorithms (`pinojax.ga.algorithms`).
+ALGORITHMS = ("ga", "vega", "nsga2")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,6 +183,16 @@ class GAConfig:
     paper's) or tournament."""
     tournament_size: int = dataclasses.field(default=2, metadata=dict(static=True))
     """Genomes per tournament (tournament selection only)."""
+    algorithm: str = dataclasses.field(default="ga", metadata=dict(static=True))
+    """How a scored generation becomes the next (`pinojax.ga.algorithms`): ga (the paper's
+    single-objective GA, section 4.2), vega (VEGA with Pareto preservation, the paper's
+    multi-objective method, section 6) or nsga2 (NSGA-II)."""
+    archive_size: int = dataclasses.field(default=0, metadata=dict(static=True))
+    """vega: most non-dominated genomes kept and copied into the next population, the ones of
+    largest crowding distance when the front is larger; 0: three quarters of the population."""
+    reevaluate_elites: bool = dataclasses.field(default=False, metadata=dict(static=True))
+    """Score elites (and archive members) anew each generation instead of keeping the fitness
+    they were chosen with (in float32 it moves with the batch, and with the pushes)."""
     crossover_rate: float = 0.8
     """Probability that a child is a BLX-alpha cross of two parents (else a parent's copy)."""
     mutation_rate: float = 0.05
@@ -195,7 +207,11 @@ class GAConfig:
             "population_size": (2, 10**8), "num_elites": (0, self.population_size - 1),
             "tournament_size": (1, 10**6), "crossover_rate": (0.0, 1.0),
             "mutation_rate": (0.0, 1.0), "mutation_scale": (0.0, 10.0), "blx_alpha": (0.0, 10.0),
+            "archive_size": (0, self.population_size - 1),
         })
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"unknown algorithm {self.algorithm!r}; choose one of "
+                             f"{', '.join(ALGORITHMS)}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -207,8 +223,9 @@ class RunConfig:
     controller together), or module:function of a problem factory of your own."""
     objectives: Annotated[tuple[str, ...], _aliases("--objective")] = ("walk",)
     """Fitness, one or more of the problem's objectives, the first one ranks the best genome.
-    Co-evolution: walk (eq. 10 while upright, the default), distance (eq. 10), forward,
-    efficiency (eq. 12), stability (eq. 13) or pino (eq. 2)."""
+    Co-evolution: walk (eq. 10 while upright, the default), distance or movability (eq. 10/11),
+    forward, efficiency (eq. 12), stability (eq. 13) or pino (eq. 2). Several: "a,b" or
+    "a b" (for --algorithm vega or nsga2)."""
     generations: int = 300
     """Generations to run (with --resume: the total to reach)."""
     ga: GAConfig = GAConfig()
@@ -228,9 +245,10 @@ class RunConfig:
     or cut to the population size; None: uniformly random genomes."""
 
     def __post_init__(self):
-        if isinstance(self.objectives, str):
-            object.__setattr__(self, "objectives", (self.objectives,))
-        object.__setattr__(self, "objectives", tuple(self.objectives))
+        names = (self.objectives,) if isinstance(self.objectives, str) else self.objectives
+        # "a,b" and "a b" both name two objectives
+        names = tuple(n.strip() for name in names for n in str(name).split(",") if n.strip())
+        object.__setattr__(self, "objectives", names)
         if not self.objectives:
             raise ValueError("give at least one objective")
         check_ranges(self, {
@@ -273,10 +291,14 @@ class RunConfig:
     def fingerprint(self, problem_fingerprint) -> dict:
         """What a checkpoint must share with this config to be resumed by it; the problem's
         own settings (its genome layout, the simulation) come in `problem_fingerprint`."""
-        return {"problem": self.problem, "objectives": list(self.objectives),
+        out = {"problem": self.problem, "objectives": list(self.objectives),
                 "population_size": self.ga.population_size, "num_elites": self.ga.num_elites,
                 "selection": self.ga.selection, "seed": self.seed, "seeds": self.seeds,
                 "problem_settings": problem_fingerprint}
+        if self.ga.algorithm != "ga":  # (folders of the GA alone predate the choice)
+            out["algorithm"] = self.ga.algorithm
+            out["archive_size"] = self.ga.archive_size
+        return out
 
 
 class ConfigError(ValueError):

@@ -6,8 +6,8 @@
 comes from `fold_in(state.key, g)`, so a run resumed from a checkpoint of its state continues
 exactly as the uninterrupted run would have. The loop knows no task: the problem
 (`pinojax.problems.Problem`) evaluates a population, scores it with its K objectives and names
-the history columns it adds; the selection scheme (`pinojax.ga.selection`) is looked up from
-the config and handed to the GA (`pinojax.ga`), which never sees MuJoCo.
+the history columns it adds; the algorithm (`pinojax.ga.algorithms`: the paper's GA, VEGA or
+NSGA-II) and its selection scheme are looked up from the config; they never see MuJoCo.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 
 from pinojax.config import GAConfig
-from pinojax.ga import next_generation, primary, sanitize_fitness, selection
+from pinojax.ga import algorithms, hypervolume_2d, primary, sanitize_fitness
 
 #: fold_in stream of the first population; generation g uses stream g (never this large).
 _INIT_STREAM = 2**32 - 1
@@ -33,8 +33,8 @@ class EvolutionState:
     """Everything a run carries from one generation to the next (all of it checkpointed)."""
 
     population: jax.Array     # (P, G) genes in [0, 1], to be evaluated this generation
-    fitness: jax.Array        # (P, K) fitness of the previous population (its parents);
-                              # -inf before the first evaluation
+    fitness: jax.Array        # (P, K) fitness of the previous population (its parents), as
+                              # recorded (elites keep theirs); -inf before the first evaluation
     best_genome: jax.Array    # (G,) best genome evaluated so far (by the first objective)
     best_fitness: jax.Array   # (K,) its fitness
     generation: jax.Array     # () int32, index of `population`
@@ -45,11 +45,14 @@ class EvolutionState:
 
 
 def init_state(key: jax.Array, population_size: int, genome_size: int,
-               num_objectives: int = 1) -> EvolutionState:
-    """A uniformly random first population, drawn from the run key."""
+               num_objectives: int = 1, ga: GAConfig | None = None) -> EvolutionState:
+    """A uniformly random first population, drawn from the run key, and the empty archive of
+    `ga.algorithm` (none for the GA)."""
     population = jax.random.uniform(jax.random.fold_in(key, _INIT_STREAM),
                                     (population_size, genome_size))
-    return EvolutionState(population=population,
+    archive = {} if ga is None else algorithms.get(ga.algorithm).init(
+        population_size, genome_size, num_objectives, population.dtype, ga)
+    return EvolutionState(population=population, archive=archive,
                           fitness=jnp.full((population_size, num_objectives), -jnp.inf,
                                            population.dtype),
                           best_genome=population[0],
@@ -106,11 +109,26 @@ def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem):
     return jax.vmap(advance, in_axes=(0, 0, None))(states, metrics, ga)
 
 
+def front_summary(front: jax.Array, reference) -> dict:
+    """History columns of a non-dominated set (N, K) (rows of -inf are empty): its size, and
+    for two objectives its hypervolume above `reference` (K,)."""
+    out = {"pareto/front_size": jnp.sum(jnp.all(jnp.isfinite(front), axis=1))}
+    if front.shape[1] == 2:
+        out["pareto/hypervolume"] = hypervolume_2d(front, jnp.asarray(reference, front.dtype))
+    return out
+
+
 def next_state(state: EvolutionState, metrics, ga: GAConfig, *, problem):
     """Score the evaluated `state.population` (its `metrics`), keep the best, breed the next
-    population. Returns (state, history columns)."""
-    fitness = problem.fitness(metrics)  # (P, K)
+    population by `ga.algorithm`. Returns (state, history columns)."""
+    evaluated = problem.fitness(metrics)  # (P, K)
+    with jax.named_scope("breed"):
+        key = jax.random.fold_in(state.key, state.generation)
+        bred = algorithms.get(ga.algorithm).step(key, state, evaluated, ga)
+    fitness = bred.fitness  # (P, K), elites' as kept
     log = fitness_summary(fitness, problem.objectives)
+    if len(problem.objectives) > 1:
+        log.update(front_summary(bred.front, problem.hypervolume_reference))
     log.update(problem.summary(fitness, metrics, state.population))
     log["diversity/gene_std"] = jnp.mean(jnp.std(state.population, axis=0))
 
@@ -122,14 +140,9 @@ def next_state(state: EvolutionState, metrics, ga: GAConfig, *, problem):
     improved = ranked[best] >= state.best_fitness[0]
     best_genome = jnp.where(improved, state.population[best], state.best_genome)
     best_fitness = jnp.where(improved, fitness[best], state.best_fitness)
-
-    with jax.named_scope("breed"):
-        key = jax.random.fold_in(state.key, state.generation)
-        population = next_generation(key, state.population, fitness, ga,
-                                     selection.get(ga.selection))
-    state = EvolutionState(population=population, fitness=fitness, best_genome=best_genome,
+    state = EvolutionState(population=bred.population, fitness=fitness, best_genome=best_genome,
                            best_fitness=best_fitness, generation=state.generation + 1,
-                           key=state.key, archive=state.archive)
+                           key=state.key, archive=bred.archive)
     return state, log
 
 
@@ -144,7 +157,7 @@ def make_evolve(problem, generations: int):
 
     def evolve(key, ga):
         state = init_state(key, ga.population_size, problem.genome.size,
-                           len(problem.objectives))
+                           len(problem.objectives), ga)
         return jax.lax.scan(lambda s, _: step(s, ga), state, None, length=generations)
 
     return evolve

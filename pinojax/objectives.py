@@ -65,7 +65,7 @@ def pino(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
 
 
 REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
-    "walk": walk, "distance": distance, "forward": forward, "efficiency": efficiency,
+    "walk": walk, "distance": distance, "movability": distance, "forward": forward, "efficiency": efficiency,
     "stability": stability, "pino": pino,
 }
 

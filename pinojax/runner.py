@@ -28,16 +28,16 @@ from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
 
 
-def _initial_states(seed: int, seeds: int, population_size: int, genome_size: int,
+def _initial_states(seed: int, seeds: int, ga: GAConfig, genome_size: int,
                     num_objectives: int) -> evolve.EvolutionState:
     keys = jax.vmap(jax.random.key)(jnp.arange(seed, seed + seeds))
-    return jax.vmap(lambda k: evolve.init_state(k, population_size, genome_size,
-                                                num_objectives))(keys)
+    return jax.vmap(lambda k: evolve.init_state(k, ga.population_size, genome_size,
+                                                num_objectives, ga))(keys)
 
 
 def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
     """The (seeds,)-batched state of a new run."""
-    states = _initial_states(config.seed, config.seeds, config.ga.population_size,
+    states = _initial_states(config.seed, config.seeds, config.ga,
                              problem.genome.size, len(problem.objectives))
     if config.initial_population is None:
         return states
@@ -121,11 +121,11 @@ def _any_process(flag: bool) -> bool:
     return bool(np.any(multihost_utils.process_allgather(np.array(flag))))
 
 
-def state_sharding(devices: int):
+def state_sharding(devices: int, ga: GAConfig):
     """Shardings of the (seeds,)-batched EvolutionState: population axis over `devices`.
 
     The population axis is the only one split (a 1-D mesh named 'population'); XLA inserts the
-    gathers that selection needs. None for a single device.
+    gathers that selection needs; an algorithm's archive is replicated. None for one device.
     """
     if devices == 1:
         return None
@@ -136,9 +136,56 @@ def state_sharding(devices: int):
     mesh = Mesh(np.array(available[:devices]), ("population",))
     split = NamedSharding(mesh, PartitionSpec(None, "population"))
     whole = NamedSharding(mesh, PartitionSpec())
+    archive = jax.eval_shape(lambda: evolve.init_state(jax.random.key(0), ga.population_size, 1,
+                                                       1, ga).archive)
     return evolve.EvolutionState(population=split, fitness=split, best_genome=whole,
-                                 best_fitness=whole,
-                                 generation=whole, key=whole, archive={})
+                                 best_fitness=whole, generation=whole, key=whole,
+                                 archive=jax.tree_util.tree_map(lambda _: whole, archive))
+
+
+def available_memory_bytes(device) -> int | None:
+    """Memory [bytes] one device can give a program: an accelerator's allocator limit, or on
+    the CPU the least of the free memory, the cgroup limit and the address-space limit."""
+    stats = device.memory_stats() if device.platform != "cpu" else None
+    if stats and stats.get("bytes_limit"):
+        return int(stats["bytes_limit"])
+    limits = []
+    try:
+        with open("/proc/meminfo") as f:
+            info = dict(line.split(":", 1) for line in f)
+        limits.append(int(info["MemAvailable"].split()[0]) * 1024)
+    except (OSError, KeyError, ValueError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            limits.append(int(f.read()))
+    except (OSError, ValueError):  # no cgroup v2 limit ("max")
+        pass
+    try:
+        import resource
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+        if soft != resource.RLIM_INFINITY:
+            limits.append(soft)
+    except (ImportError, ValueError, OSError):
+        pass
+    return min(limits) if limits else None
+
+
+def check_memory(config: RunConfig, problem) -> None:
+    """Refuse (one-line ValueError) a run whose generation would not fit in memory, before
+    anything is written or compiled: the problem's estimate (`Problem.memory_bytes`) of
+    evaluating the seeds x population genomes, split over the devices, against what one
+    device has (`available_memory_bytes`)."""
+    genomes = config.seeds * config.ga.population_size
+    needed = problem.memory_bytes(genomes) / config.devices
+    device = jax.devices()[0]
+    available = available_memory_bytes(device)
+    if available is None or needed <= available:
+        return
+    fits = max(1, int(config.ga.population_size * available / needed))
+    raise ValueError(f"a generation of {genomes:,} genomes needs about {needed / 2**30:,.1f} GiB "
+                     f"per {device.platform} device, {available / 2**30:,.1f} GiB are available: "
+                     f"use --pop {fits:,} or less, fewer --seeds, or more --devices")
 
 
 class CompileTime(NamedTuple):
@@ -171,12 +218,12 @@ _COMPILED: dict = {}
 
 
 def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
-    sharding = state_sharding(devices)
+    sharding = state_sharding(devices, ga)
     # Metrics come back replicated, so that every process can read them.
     step = jax.jit(functools.partial(evolve.seeds_generation_step, problem=problem),
                    out_shardings=None if sharding is None else (sharding, sharding.generation))
-    state = jax.eval_shape(lambda: _initial_states(0, seeds, ga.population_size,
-                                                   problem.genome.size, len(problem.objectives)))
+    state = jax.eval_shape(lambda: _initial_states(0, seeds, ga, problem.genome.size,
+                                                   len(problem.objectives)))
     if sharding is not None:
         state = jax.tree_util.tree_map(
             lambda x, s: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=s), state, sharding)
@@ -203,7 +250,8 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
             pass
     problem = problems.make(config)
     selection.get(config.ga.selection)
-    sharding = state_sharding(config.devices)
+    check_memory(config, problem)
+    sharding = state_sharding(config.devices, config.ga)
     metadata = config.fingerprint(problem.fingerprint())
     checkpointer = None
     fresh = None if resume else initial_state(config, problem)  # reads --initial-population
@@ -220,7 +268,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
                 results.clear_history(out_dir)
     if resume:
         # The state comes from the checkpoint: the template only gives the shapes.
-        template = _initial_states(config.seed, config.seeds, config.ga.population_size,
+        template = _initial_states(config.seed, config.seeds, config.ga,
                                    problem.genome.size, len(problem.objectives))
         start, state = checkpointer.restore(template)
         if start >= config.generations:

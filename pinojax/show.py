@@ -7,6 +7,7 @@ writes, beside what the run wrote:
     videos/best.gif        the same at half size, for pages that cannot play mp4
     figures/filmstrip.png  8 evenly spaced frames of the walked part, times underneath (fig. 8)
     figures/joints.png     its 10 joint angles with the foot contact phases shaded (fig. 9)
+    figures/knee_filmstrip.png  the same as the filmstrip of a multi-objective run's knee point
     best/replay.json       the native replay's report (`replay_report`)
 
 The native replay re-simulates the best genome in the C engine (`mujoco.mj_step` on the model
@@ -316,12 +317,16 @@ def format_report(report: dict) -> str:
 # --------------------------------------------------------------------------------------------
 
 
+KNEE = "front/knee"
+
+
 def show(run_dir, *, video: bool = True, log=print) -> dict:
     """Write the video, filmstrip and joint plot of a run's best robot and replay it natively.
 
     Args:
       run_dir: a run folder written by `pinojax.runner.run`.
-      video: write videos/best.mp4 and videos/best.gif (the filmstrip is always drawn).
+      video: write videos/best.mp4 and videos/best.gif (the filmstrip is always drawn, and
+        figures/knee_filmstrip.png of a multi-objective run's knee point).
       log: where progress lines and the replay table go (`print` by default).
 
     Returns:
@@ -342,6 +347,10 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
             log(f"wrote {out['video']} ({out['video_frames']} frames at {VIDEO_FPS:g} fps)")
         out["filmstrip"] = write_filmstrip(run)
         log(f"wrote {out['filmstrip']}")
+        if (run.folder / KNEE / "genome.json").is_file():  # a multi-objective run's knee point
+            out["knee_filmstrip"] = write_filmstrip(load_run(run_dir, KNEE),
+                                                    run.folder / "figures" / "knee_filmstrip.png")
+            log(f"wrote {out['knee_filmstrip']}")
     except RenderError as error:
         out["render_error"] = str(error)
         log(f"skipped the video and filmstrip: {error}")

@@ -52,6 +52,10 @@ CASES = [
     (["--pop", "1"], "population_size must be a number in [2, 100000000], got 1"),
     (["--pop", "1000000000000"], "population_size must be a number in [2"),
     (["--pop", "ten"], "--pop"),
+    (["--pop", "100000000"], "GiB per cpu device"),  # in range, but not in memory
+    (["--algorithm", "nsga3"], "unknown algorithm 'nsga3'; choose one of ga, vega, nsga2"),
+    (["--pop", "8", "--archive-size", "8"], "archive_size must be a number in [0, 7], got 8"),
+    (["--objectives", "movability,nope"], "unknown objective nope"),
     (["--mutation-rate", "1.5"], "mutation_rate must be a number in [0.0, 1.0], got 1.5"),
     (["--mutation-rate", "nan"], "mutation_rate must be a number in [0.0, 1.0], got nan"),
     (["--crossover-rate", "-0.1"], "crossover_rate must be a number in [0.0, 1.0]"),

@@ -21,17 +21,22 @@ TESTS = pathlib.Path(__file__).resolve().parent
 ZDT_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop", "16",
              "--checkpoint-every", "2", "--no-progress", "--no-render"]
 
-#: Runs ZDT1 for 6 generations straight, and for 3 then resumed to 6, through the coevolve
-#: command line in one process; prints the rows of both histories and which modules it loaded.
+ALGORITHMS = ("ga", "vega", "nsga2")
+
+#: Runs ZDT1 with each algorithm for 6 generations straight, and for 3 then resumed to 6,
+#: through the coevolve command line in one process (folders <algorithm>/whole and
+#: <algorithm>/split); prints which modules it loaded.
 ZDT_SCRIPT = """
 import csv, json, sys
 from pinojax import cli
 out = sys.argv[1]
-flags = json.loads(sys.argv[2])
-assert cli.coevolve_main(flags + ["--generations", "6", "--out", out + "/whole"]) == 0
-assert cli.coevolve_main(flags + ["--generations", "3", "--out", out + "/split"]) == 0
-assert cli.coevolve_main(["--resume", out + "/split", "--generations", "6", "--no-progress",
-                          "--no-render"]) == 0
+for algorithm in json.loads(sys.argv[3]):
+    flags = json.loads(sys.argv[2]) + ["--algorithm", algorithm]
+    run = out + "/" + algorithm
+    assert cli.coevolve_main(flags + ["--generations", "6", "--out", run + "/whole"]) == 0
+    assert cli.coevolve_main(flags + ["--generations", "3", "--out", run + "/split"]) == 0
+    assert cli.coevolve_main(["--resume", run + "/split", "--generations", "6", "--no-progress",
+                              "--no-render"]) == 0
 loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.rollout",
                                                   "pinojax.problems.coevolution", "pinojax.show"))]
 print("LOADED", json.dumps(loaded))
@@ -48,7 +53,8 @@ def zdt_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("zdt")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(TESTS), os.environ.get("PYTHONPATH", "")]), JAX_ENABLE_X64="0")
-    result = subprocess.run([sys.executable, "-c", ZDT_SCRIPT, str(out), json.dumps(ZDT_FLAGS)],
+    result = subprocess.run([sys.executable, "-c", ZDT_SCRIPT, str(out), json.dumps(ZDT_FLAGS),
+                             json.dumps(ALGORITHMS)],
                             capture_output=True, text=True, env=env, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     loaded = json.loads(result.stdout.split("LOADED", 1)[1])
@@ -58,14 +64,30 @@ def zdt_runs(tmp_path_factory):
 def test_a_benchmark_function_runs_without_any_robot_code(zdt_runs):
     out, loaded, stdout = zdt_runs
     assert loaded == [], loaded
-    best = json.loads((out / "whole" / "best" / "genome.json").read_text())
+    best = json.loads((out / "ga" / "whole" / "best" / "genome.json").read_text())
     assert set(best["objectives"]) == {"f1", "f2"} and len(best["genes"]) == 8
     assert "best f1" in stdout  # the command line's summary of a problem without episodes
-    assert (out / "whole" / "figures" / "fitness.png").stat().st_size > 0
+    assert (out / "ga" / "whole" / "figures" / "fitness.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("algorithm", ["vega", "nsga2"])
+def test_multi_objective_runs_write_their_front(zdt_runs, algorithm):
+    run = zdt_runs[0] / algorithm / "whole"
+    front = read_history(run / "pareto.csv")
+    rows = read_history(run / "history.csv")
+    assert len(front) == int(float(rows[-1]["pareto/front_size"])) >= 1
+    assert set(front[0]) >= {"rank_in_front", "f1", "f2", "x1", "g"}
+    f1 = [float(r["f1"]) for r in front]
+    assert f1 == sorted(f1, reverse=True)  # sorted by the first objective
+    assert float(rows[-1]["pareto/hypervolume"]) >= float(rows[0]["pareto/hypervolume"]) >= 0
+    assert (run / "figures" / "pareto.png").stat().st_size > 0
+    assert (run / "front" / "knee" / "genome.json").is_file()
+    assert not (zdt_runs[0] / "ga" / "whole" / "pareto.csv").exists()
+    assert "non-dominated genomes" in zdt_runs[2]
 
 
 def test_k_objectives_reach_the_history_and_improve(zdt_runs):
-    rows = read_history(zdt_runs[0] / "whole" / "history.csv")
+    rows = read_history(zdt_runs[0] / "ga" / "whole" / "history.csv")
     assert [int(r["generation"]) for r in rows] == list(range(6))
     for column in ("fitness/best", "fitness/f1_best", "fitness/f2_best", "fitness/f2_mean",
                    "zdt/f1_min", "zdt/non_dominated"):
@@ -76,8 +98,9 @@ def test_k_objectives_reach_the_history_and_improve(zdt_runs):
     assert float(rows[0]["fitness/best"]) == float(rows[0]["fitness/f1_best"])
 
 
-def test_three_then_resumed_three_equals_six(zdt_runs):
-    out = zdt_runs[0]
+@pytest.mark.parametrize("algorithm", ALGORITHMS)
+def test_three_then_resumed_three_equals_six(zdt_runs, algorithm):
+    out = zdt_runs[0] / algorithm
     whole = read_history(out / "whole" / "history.csv")
     split = read_history(out / "split" / "history.csv")
     assert [r["generation"] for r in split] == [r["generation"] for r in whole]
@@ -86,6 +109,9 @@ def test_three_then_resumed_three_equals_six(zdt_runs):
             assert [r[column] for r in split] == [r[column] for r in whole], column
     assert (json.loads((out / "split" / "population.json").read_text())
             == json.loads((out / "whole" / "population.json").read_text()))
+    if algorithm != "ga":  # the archive is restored exactly
+        assert ((out / "split" / "pareto.csv").read_text()
+                == (out / "whole" / "pareto.csv").read_text())
 
 
 def test_unknown_problems_and_objectives_are_one_line_errors(capsys):

@@ -37,7 +37,7 @@ SCRIPT = textwrap.dedent(f"""
     for devices in (1, 4):
         step, _ = runner.compiled_step(problem, config.ga, {SEEDS}, devices)
         state = runner.place(runner.initial_state(config, problem),
-                             runner.state_sharding(devices))
+                             runner.state_sharding(devices, config.ga))
         history = []
         for _ in range(config.generations):
             state, metrics = step(state, config.ga)

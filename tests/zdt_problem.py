@@ -26,6 +26,7 @@ GENES = 8
 class ZDT1:
     name = "zdt1"
     objectives = ("f1", "f2")
+    hypervolume_reference = (-1.0, -1.0)  # the optimal front's hypervolume is 2/3
 
     def __init__(self, genes: int = GENES):
         self.genome = GenomeLayout((Segment("x", genes, 0.0, 1.0, "-", "decision variables"),))
@@ -45,8 +46,15 @@ class ZDT1:
         return {"zdt/f1_min": jnp.min(metrics["f"][:, 0]), "zdt/f2_min": jnp.min(metrics["f"][:, 1]),
                 "zdt/non_dominated": jnp.sum(non_dominated_mask(fitness))}
 
+    def memory_bytes(self, count):
+        return 16 * count * self.genome.size
+
     def fingerprint(self):
         return {"genome": self.genome.fingerprint()}
+
+    def describe(self, genes):
+        genes = np.asarray(genes)
+        return {"x1": genes[:, 0], "g": 1.0 + 9.0 * genes[:, 1:].mean(axis=1)}
 
     def write_solution(self, folder: Path, genes, fitness, *, seed):
         folder.mkdir(parents=True, exist_ok=True)

@@ -184,8 +184,22 @@ def next_generation(
     with jax.named_scope("select_parents"):
         parent_indices = select(key_select, fitness, 2 * num_offspring, config)
         parent_indices = parent_indices.reshape(num_offspring, 2)
-        parents_a = population[parent_indices[:, 0]]
-        parents_b = population[parent_indices[:, 1]]
+    children = _children(key_cross, key_mutate, population, parent_indices, config)
+    return jnp.concatenate([elites, children], axis=0)
+
+
+def offspring(key: jax.Array, population: jax.Array, parent_indices: jax.Array,
+              config: GAConfig) -> jax.Array:
+    """Children of the pairs of rows `parent_indices` (N, 2) of `population` (P, G): with
+    probability ``config.crossover_rate`` their BLX-alpha blend, else a copy of the first
+    parent, then mutated gene by gene. Returns (N, G), genes in [0, 1]."""
+    return _children(*jax.random.split(key), population, parent_indices, config)
+
+
+def _children(key_cross, key_mutate, population, parent_indices, config):
+    num_offspring = parent_indices.shape[0]
+    parents_a = population[parent_indices[:, 0]]
+    parents_b = population[parent_indices[:, 1]]
 
     with jax.named_scope("crossover"):
         children = jax.vmap(crossover, in_axes=(0, 0, 0, None, None))(
@@ -197,11 +211,9 @@ def next_generation(
         )
 
     with jax.named_scope("mutate"):
-        children = jax.vmap(gaussian_mutation, in_axes=(0, 0, None, None))(
+        return jax.vmap(gaussian_mutation, in_axes=(0, 0, None, None))(
             jax.random.split(key_mutate, num_offspring),
             children,
             config.mutation_rate,
             config.mutation_scale,
         )
-
-    return jnp.concatenate([elites, children], axis=0)

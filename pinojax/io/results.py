@@ -5,6 +5,9 @@
       history.csv          one row per generation and seed
       checkpoints/<gen>/   orbax checkpoints (pinojax.io.checkpoint)
       population.json      the last population of the best seed
+      pareto.csv           multi-objective runs (vega, nsga2): the final non-dominated set, one
+                           row per genome (its objectives and the problem's `describe` columns)
+      front/knee/          ... the front's knee point, written as best/ is
       best/                the best genome, as its problem writes it (`Problem.write_solution`;
                            for the biped: genome.json, robot.xml, trajectory.npz)
       seeds/seed-<k>/      the same for each seed of a run of several
@@ -22,8 +25,10 @@ import os
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 
+import jax
 import numpy as np
 
+from pinojax.ga import algorithms
 from pinojax.io.checkpoint import CheckpointError
 
 HISTORY = "history.csv"
@@ -180,8 +185,63 @@ def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
     if len(best_fitness) > 1:
         for seed in range(len(best_fitness)):
             write(out_dir / "seeds" / f"seed-{config.seed + seed}", seed)
+    front = algorithms.get(config.ga.algorithm).front
+    if len(problem.objectives) > 1:
+        for seed in range(len(best_fitness)):
+            archive = jax.tree_util.tree_map(lambda x: np.asarray(x)[seed], state.archive)
+            genomes_fitness = front(archive)
+            if genomes_fitness is None:
+                break
+            folder = out_dir if seed == 0 else out_dir / "seeds" / f"seed-{config.seed + seed}"
+            write_front(folder, problem, *genomes_fitness, seed=config.seed + seed)
     write_figures(out_dir, history, problem)
     return best
+
+
+PARETO = "pareto.csv"
+
+
+def knee_index(fitness: np.ndarray) -> int:
+    """The front's knee point (F, K): the row closest to the ideal point (the best of each
+    objective), every objective scaled to [0, 1] over the front (a flat one counts as 1)."""
+    low, high = fitness.min(axis=0), fitness.max(axis=0)
+    span = np.where(high > low, high - low, 1.0)
+    scaled = np.where(high > low, (fitness - low) / span, 1.0)
+    return int(np.argmin(np.linalg.norm(1.0 - scaled, axis=1)))
+
+
+def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, seed: int) -> None:
+    """pareto.csv (the front sorted by its first objective, with the problem's `describe`
+    columns), front/knee/ (the knee point, as `Problem.write_solution` writes a genome) and
+    figures/pareto.png of one seed's final non-dominated set (F, G), (F, K)."""
+    from pinojax.viz import plots
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    order = np.argsort(-fitness[:, 0], kind="stable")
+    genomes, fitness = genomes[order], fitness[order]
+    columns = problem.describe(genomes) if len(genomes) else {}
+    rows = []
+    for i in range(len(genomes)):
+        row = {"rank_in_front": i}
+        row.update({name: float(fitness[i, k]) for k, name in enumerate(problem.objectives)})
+        row.update({name: np.asarray(values)[i].item() for name, values in columns.items()})
+        rows.append(row)
+    with (folder / PARETO).open("w", newline="") as f:
+        names = list(rows[0]) if rows else ["rank_in_front", *problem.objectives]
+        writer = csv.DictWriter(f, fieldnames=names)
+        writer.writeheader()
+        writer.writerows(rows)
+    if not rows:
+        return
+    knee = knee_index(fitness)
+    problem.write_solution(folder / "front" / "knee", genomes[knee], fitness[knee], seed=seed)
+    if fitness.shape[1] == 2:
+        marks = {str(label): np.asarray(columns["trivial"]) == label
+                 for label in set(np.asarray(columns.get("trivial", [])).tolist()) if label}
+        plots.plot_pareto(fitness, np.ones(len(fitness), bool), problem.objectives,
+                          folder / "figures" / "pareto.png", marks=marks, knee=knee,
+                          title=f"final front: {len(fitness)} non-dominated genomes")
 
 
 def write_figures(out_dir, history: list[dict], problem) -> None:

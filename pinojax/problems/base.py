@@ -24,6 +24,13 @@ class Problem(Protocol):
     """What the G genes in [0, 1] mean."""
     objectives: tuple[str, ...]
     """The K objective names, in the order of the fitness columns."""
+    hypervolume_reference: tuple[float, ...]
+    """(K,) the point the history's hypervolume of a multi-objective run is measured from:
+    every solution worth counting is better than it in each objective."""
+
+    def describe(self, genes) -> dict:
+        """Columns of pareto.csv for genomes (F, G) of a Pareto front (host side): {name: (F,)}
+        of what a user compares them by (decoded body, how the episode ended, ...)."""
 
     def sample_conditions(self, key: jax.Array, count: int) -> Any:
         """Random conditions of one evaluation of `count` genomes (a pytree with a leading
@@ -37,6 +44,10 @@ class Problem(Protocol):
 
     def summary(self, fitness: jax.Array, metrics: Any, population: jax.Array) -> dict:
         """The problem's history columns of one evaluated generation: {name: scalar}."""
+
+    def memory_bytes(self, count: int) -> int:
+        """Estimated device memory [bytes] of evaluating `count` genomes at once (checked
+        against the device before a run compiles)."""
 
     def fingerprint(self) -> dict:
         """JSON-able settings a checkpoint must share to be resumed by this problem."""

@@ -216,11 +216,57 @@ class CoevolutionProblem:
             out[f"morphology/{name}_mean_m"] = jnp.mean(lengths[:, k])
         return out
 
+    def memory_bytes(self, count: int) -> int:
+        """About twice the simulation state (`mjx.Data`) and the edited model of each robot:
+        XLA's buffers for the generation step measured 39 KB per genome on the CPU (population
+        16 -> 64) against 24 KB of state and model, float32."""
+        from mujoco import mjx
+
+        def size(tree):
+            return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(tree)
+                       if hasattr(x, "dtype"))
+
+        data = jax.eval_shape(lambda: mjx.make_data(self.model))
+        return int(2 * count * (size(data) + size(self.model)))
+
+    @property
+    def hypervolume_reference(self) -> tuple[float, ...]:
+        """The origin: distance, efficiency and stability are all >= 0 (0 = worst)."""
+        return (0.0,) * len(self.objectives)
+
     def fingerprint(self) -> dict:
         return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
                 "sim": dataclasses.asdict(self.sim)}
 
     # -- the run folder --------------------------------------------------------------------------
+
+    @functools.cached_property
+    def jit_evaluate(self):
+        """`evaluate` jitted once per problem (one compile per batch size)."""
+        return jax.jit(self.evaluate)
+
+    def describe(self, genes) -> dict:
+        """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
+        unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), and
+        `trivial`: "falls at once" (falls in the first tenth of the episode) or "stands still"
+        (upright, its centre of mass moves less than 5 cm), else "".
+
+        The episodes are simulated in one batch, padded to a power of two (at least 8) so that
+        fronts of similar size share a compile."""
+        genes = np.asarray(genes)
+        count = len(genes)
+        padded = np.resize(genes, (max(8, 1 << (count - 1).bit_length()), genes.shape[1]))
+        metrics = self.jit_evaluate(jnp.asarray(padded))
+        walks = np.asarray(gait.walks(metrics, self.sim))[:count]
+        m = jax.tree_util.tree_map(lambda x: np.asarray(x)[:count], metrics)
+        lengths = np.asarray(jax.vmap(self.lengths)(jnp.asarray(genes)))
+        episode_s = self.sim.control_steps * self.sim.control_dt_s
+        trivial = np.where(m.fell & (m.time_alive_s < 0.1 * episode_s), "falls at once",
+                           np.where(~m.fell & (m.distance_m < 0.05), "stands still", ""))
+        out = {f"{name}_m": lengths[:, k] for k, name in enumerate(self.robot.length_names)}
+        out.update(time_alive_s=m.time_alive_s, distance_m=m.distance_m, fell=m.fell,
+                   stalled=m.stalled, walks=walks, trivial=trivial)
+        return out
 
     @functools.cached_property
     def jit_trajectory(self):

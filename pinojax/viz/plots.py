@@ -288,6 +288,8 @@ def plot_pareto(
     names: Sequence[str],
     path: str | os.PathLike,
     title: str | None = None,
+    marks: dict | None = None,
+    knee: int | None = None,
 ) -> Path:
     """All solutions of a two-objective run and its non-dominated front (as the paper's fig. 10).
 
@@ -301,6 +303,8 @@ def plot_pareto(
       names: (2,) axis labels with units, e.g. ("movability (m)", "efficiency (1)").
       path: output .png file.
       title: optional title.
+      marks: {label: (P,) bool} solutions to ring and label (e.g. "falls at once").
+      knee: index of a solution to mark as the front's knee point.
 
     Returns:
       The path written.
@@ -325,9 +329,10 @@ def plot_pareto(
         others_label = "dominated"
         if num_left_out:
             others_label += f" ({num_left_out} non-finite left out)"
-        axes.scatter(
-            others[:, 0], others[:, 1], s=8, color="0.6", linewidths=0, label=others_label
-        )
+        if len(others) or num_left_out:
+            axes.scatter(
+                others[:, 0], others[:, 1], s=8, color="0.6", linewidths=0, label=others_label
+            )
         if len(front):
             axes.plot(
                 front[:, 0], front[:, 1], drawstyle="steps-pre", color=COLORS[1], linewidth=0.8
@@ -336,6 +341,14 @@ def plot_pareto(
                 front[:, 0], front[:, 1], s=16, color=COLORS[1], edgecolors="black",
                 linewidths=0.4, zorder=3, label=f"non-dominated ({len(front)})",
             )
+        for k, (label, mask) in enumerate((marks or {}).items()):
+            points = objectives[finite & np.asarray(mask, dtype=bool)]
+            axes.scatter(points[:, 0], points[:, 1], s=60, facecolors="none",
+                         edgecolors=COLORS[(2 + k) % len(COLORS)], linewidths=1.0, zorder=4,
+                         label=f"{label} ({len(points)})")
+        if knee is not None and finite[knee]:
+            axes.scatter(*objectives[knee], s=90, marker="*", color=COLORS[0], zorder=5,
+                         label="knee point")
         axes.set_xlabel(names[0])
         axes.set_ylabel(names[1])
         axes.legend(loc="best")

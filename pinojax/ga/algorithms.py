@@ -1,0 +1,202 @@
+"""Evolution algorithms: how a scored generation becomes the next one.
+
+    ga     the paper's GA (section 4.2): elitism on the first objective, parents drawn by the
+           selection scheme (`GAConfig.selection`), BLX-alpha crossover, Gaussian mutation.
+    vega   the paper's multi-objective method (section 6): VEGA selection (the mating pool split
+           into one share per objective, each drawn by roulette on its own objective) with
+           Pareto preservation: an archive of the non-dominated genomes found so far, at most
+           `GAConfig.archive_size`, copied into every next population (its first rows).
+    nsga2  NSGA-II (Deb et al. 2002) on the same genome and operators: of the parents and their
+           children the best P by non-dominated rank, then crowding distance, survive as the
+           next parents; each child's parents win a binary tournament on (rank, crowding).
+
+An algorithm is two pure functions of fixed shapes, so that a generation stays one compiled
+step: `init(P, G, K, dtype, ga) -> archive` (a dict of arrays carried in the EvolutionState)
+and `step(key, state, fitness, ga) -> Bred`.
+
+A genome is scored once, when it is evaluated after its birth: elites and archive members
+copied into the next population are evaluated again with it (the shapes are fixed), but keep
+the fitness they were chosen with unless `GAConfig.reevaluate_elites` is set. In float32 a
+robot's fitness moves with the batch it is simulated in, and with the random pushes of each
+generation; keeping it makes the best fitness of a run never decrease.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pinojax.config import ALGORITHMS, GAConfig
+from pinojax.ga import selection
+from pinojax.ga.operators import elite_indices, next_generation, offspring, primary
+from pinojax.ga.pareto import (crowding_distance, non_dominated_mask, non_dominated_rank,
+                               vega_select)
+
+
+class Bred(NamedTuple):
+    """What one step of an algorithm returns."""
+
+    fitness: jax.Array
+    """(P, K) the evaluated population's fitness as recorded (carried genomes keep theirs)."""
+    population: jax.Array
+    """(P, G) the next population."""
+    archive: dict
+    """What the algorithm carries to the next generation."""
+    front: jax.Array
+    """(N, K) fitness of the algorithm's current non-dominated set; rows of -inf are empty."""
+
+
+class Algorithm(NamedTuple):
+    init: Callable
+    step: Callable
+    front: Callable
+    """`front(archive) -> (genomes (F, G), fitness (F, K))` as NumPy arrays, the final Pareto
+    set of a run (host side), or None when the algorithm keeps none."""
+
+
+def _kept(fitness, evaluated, carried):
+    """Fitness of rows `carried` (P,) replaced by `evaluated` ones' stored values."""
+    return jnp.where(carried[:, None], evaluated, fitness)
+
+
+# -- ga ------------------------------------------------------------------------------------------
+
+def _ga_init(population_size, genome_size, num_objectives, dtype, ga):
+    return {}
+
+
+def _ga_step(key, state, fitness, ga: GAConfig) -> Bred:
+    size = fitness.shape[0]
+    if not ga.reevaluate_elites and ga.num_elites:
+        # Rows [:E] are the elites of the parents' fitness, best first (`next_generation`).
+        parents = state.fitness
+        stored = parents[elite_indices(primary(parents), ga.num_elites)]
+        stored = jnp.concatenate([stored, fitness[ga.num_elites:]])
+        carried = (jnp.arange(size) < ga.num_elites) & (state.generation > 0)
+        fitness = _kept(fitness, stored, carried)
+    population = next_generation(key, state.population, fitness, ga, selection.get(ga.selection))
+    front = fitness
+    if fitness.shape[1] > 1:
+        front = jnp.where(non_dominated_mask(fitness)[:, None], fitness, -jnp.inf)
+    return Bred(fitness, population, {}, front)
+
+
+# -- vega ----------------------------------------------------------------------------------------
+
+def archive_size(ga: GAConfig) -> int:
+    """VEGA's archive limit: `ga.archive_size`, or three quarters of the population if 0."""
+    return ga.archive_size or (3 * ga.population_size) // 4
+
+
+def pareto_archive(genomes: jax.Array, fitness: jax.Array, size: int):
+    """The non-dominated rows of candidates (N, G), (N, K), at most `size` of them.
+
+    Rows with a non-finite objective, and repeats of an earlier row's genome, are left out.
+    When more than `size` rows are non-dominated, those of the largest crowding distance
+    (computed once, over the whole front; the extremes of each objective first) are kept.
+    Returns (genomes (size, G), fitness (size, K)): the kept rows first, the empty slots after
+    them with fitness -inf.
+    """
+    count = genomes.shape[0]
+    valid = jnp.all(jnp.isfinite(fitness), axis=1)
+    same = jnp.all(genomes[:, None, :] == genomes[None, :, :], axis=-1)
+    earlier = jnp.tril(same & valid[None, :], k=-1)  # [i, j]: row j < i is the same genome
+    valid = valid & ~jnp.any(earlier, axis=1)
+    fitness = jnp.where(valid[:, None], fitness, -jnp.inf)
+    front = non_dominated_mask(fitness)
+    on_front = jnp.where(front[:, None], fitness, -jnp.inf)
+    crowding = crowding_distance(on_front, jnp.zeros(count, jnp.int32))
+    order = jnp.lexsort((-crowding, ~front))[:size]
+    kept = front[order]
+    return genomes[order], jnp.where(kept[:, None], fitness[order], -jnp.inf)
+
+
+def _vega_init(population_size, genome_size, num_objectives, dtype, ga):
+    size = archive_size(ga)
+    return {"genomes": jnp.zeros((size, genome_size), dtype),
+            "fitness": jnp.full((size, num_objectives), -jnp.inf, dtype)}
+
+
+def _vega_step(key, state, fitness, ga: GAConfig) -> Bred:
+    population, archive = state.population, state.archive
+    size, slots = population.shape[0], archive["genomes"].shape[0]
+    in_archive = jnp.all(jnp.isfinite(archive["fitness"]), axis=1)          # (A,)
+    carried = jnp.zeros(size, bool).at[:slots].set(in_archive)               # rows [:A] copied
+    keep = not ga.reevaluate_elites
+    if keep:
+        stored = jnp.concatenate([archive["fitness"], fitness[slots:]])
+        fitness = _kept(fitness, stored, carried)
+    # Candidates: the archive with the fitness it keeps, and the rows born this generation
+    # (with re-evaluation: every row of the population, archive members as re-scored).
+    candidates = jnp.concatenate([archive["genomes"], population])
+    candidate_fitness = jnp.concatenate([
+        jnp.where((in_archive & keep)[:, None], archive["fitness"], -jnp.inf),
+        jnp.where((~carried | (not keep))[:, None], fitness, -jnp.inf)])
+    genomes, kept_fitness = pareto_archive(candidates, candidate_fitness, slots)
+
+    key_select, key_children = jax.random.split(key)
+    parents = vega_select(key_select, fitness, 2 * size).reshape(size, 2)
+    children = offspring(key_children, population, parents, ga)
+    occupied = jnp.all(jnp.isfinite(kept_fitness), axis=1)
+    copied = jnp.zeros(size, bool).at[:slots].set(occupied)
+    padded = jnp.zeros_like(population).at[:slots].set(genomes)
+    next_population = jnp.where(copied[:, None], padded, children)
+    archive = {"genomes": genomes, "fitness": kept_fitness}
+    return Bred(fitness, next_population, archive, kept_fitness)
+
+
+def _archive_front(archive):
+    fitness = np.asarray(archive["fitness"])
+    rows = np.all(np.isfinite(fitness), axis=1)
+    if fitness.shape[1] > 1:
+        rows &= np.asarray(non_dominated_mask(jnp.asarray(np.where(rows[:, None], fitness,
+                                                                   -np.inf))))
+    return np.asarray(archive["genomes"])[rows], fitness[rows]
+
+
+# -- nsga2 ---------------------------------------------------------------------------------------
+
+def _nsga2_init(population_size, genome_size, num_objectives, dtype, ga):
+    return {"genomes": jnp.zeros((population_size, genome_size), dtype),
+            "fitness": jnp.full((population_size, num_objectives), -jnp.inf, dtype)}
+
+
+def _nsga2_step(key, state, fitness, ga: GAConfig) -> Bred:
+    population, archive = state.population, state.archive
+    size = population.shape[0]
+    candidates = jnp.concatenate([archive["genomes"], population])
+    candidate_fitness = jnp.concatenate([archive["fitness"], fitness])
+    rank = non_dominated_rank(candidate_fitness)
+    crowding = crowding_distance(candidate_fitness, rank)
+    survivors = jnp.lexsort((-crowding, rank))[:size]
+    parents, parents_fitness = candidates[survivors], candidate_fitness[survivors]
+    rank, crowding = rank[survivors], crowding[survivors]
+
+    key_select, key_children = jax.random.split(key)
+    entrants = jax.random.randint(key_select, (2 * size, 2), 0, size)
+    a, b = entrants[:, 0], entrants[:, 1]
+    a_wins = (rank[a] < rank[b]) | ((rank[a] == rank[b]) & (crowding[a] >= crowding[b]))
+    chosen = jnp.where(a_wins, a, b).reshape(size, 2)
+    children = offspring(key_children, parents, chosen, ga)
+    front = jnp.where((rank == 0)[:, None], parents_fitness, -jnp.inf)
+    return Bred(fitness, children, {"genomes": parents, "fitness": parents_fitness}, front)
+
+
+ALGORITHMS_BY_NAME: dict[str, Algorithm] = {
+    "ga": Algorithm(_ga_init, _ga_step, lambda archive: None),
+    "vega": Algorithm(_vega_init, _vega_step, _archive_front),
+    "nsga2": Algorithm(_nsga2_init, _nsga2_step, _archive_front),
+}
+assert tuple(ALGORITHMS_BY_NAME) == ALGORITHMS
+
+
+def get(name: str) -> Algorithm:
+    """The algorithm called `name`; a one-line ValueError naming the choices otherwise."""
+    try:
+        return ALGORITHMS_BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"unknown algorithm {name!r}; choose one of "
+                         f"{', '.join(ALGORITHMS_BY_NAME)}") from None
