@@ -41,6 +41,9 @@ class BatchSensitivity:
     """Batch sizes; each genome is row 0 of every batch."""
     x64: bool = False
     """Simulate in float64 instead of float32."""
+    objectives: tuple[str, ...] = ("walk", "distance")
+    """Objectives to report (`pinojax.objectives`): the default, capped at a walking pace,
+    and eq. 10's distance, which is not capped and shows every move."""
     seed: int = 0
     """Seed of the random genomes that fill the batches."""
     json: Path | None = None
@@ -57,7 +60,7 @@ def main(argv=None) -> int:
     from pinojax.config import RunConfig
     from pinojax.problems import coevolution
 
-    problem = coevolution.make(RunConfig())
+    problem = coevolution.make(RunConfig(objectives=args.objectives))
     genes = np.array([json.loads(Path(p).read_text())["genes"] for p in args.genomes])
     rng = np.random.default_rng(args.seed)
     filler = rng.uniform(size=(max(args.batch_sizes), genes.shape[1]))
@@ -65,7 +68,7 @@ def main(argv=None) -> int:
     dtype = jnp.float64 if args.x64 else jnp.float32
 
     def score(metrics):
-        return np.asarray(problem.fitness(metrics))[:, 0]
+        return np.asarray(problem.fitness(metrics))  # (P, K)
 
     table = {name: [] for name in [*(f"batch {b}" for b in args.batch_sizes), "recorded"]}
     seconds = {}
@@ -74,33 +77,35 @@ def main(argv=None) -> int:
         for i in range(len(genes)):
             others = np.concatenate([np.delete(genes, i, axis=0), filler])[:size - 1]
             batch = jnp.asarray(np.concatenate([genes[i:i + 1], others]), dtype)
-            table[f"batch {size}"].append(float(score(evaluate(batch))[0]))
+            table[f"batch {size}"].append(score(evaluate(batch))[0].tolist())
         seconds[f"batch {size}"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     for i in range(len(genes)):
         _, metrics = problem.jit_trajectory(jnp.asarray(genes[i], dtype))
-        table["recorded"].append(float(score(jax.tree_util.tree_map(lambda x: x[None],
-                                                                    metrics))[0]))
+        table["recorded"].append(score(jax.tree_util.tree_map(lambda x: x[None],
+                                                              metrics))[0].tolist())
     seconds["recorded"] = time.perf_counter() - t0
 
-    values = np.array(list(table.values()))  # (columns, genomes)
-    spread = values.max(axis=0) - values.min(axis=0)
+    values = np.array(list(table.values()))  # (columns, genomes, K)
+    spread = values.max(axis=0) - values.min(axis=0)  # (genomes, K)
     device = jax.devices()[0]
-    print(f"fitness ({problem.objectives[0]}, unpushed) on {device.device_kind} "
-          f"({device.platform}), {'float64' if args.x64 else 'float32'}")
-    header = ["genome", *table, "spread"]
-    print(" | ".join(f"{h:>10}" for h in header))
-    for i, path in enumerate(args.genomes):
-        cells = [Path(path).parent.name, *(f"{table[k][i]:.4f}" for k in table),
-                 f"{spread[i]:.4f}"]
-        print(" | ".join(f"{c:>10}" for c in cells))
-    print(f"median spread {np.median(spread):.4f}, largest {spread.max():.4f}; "
-          f"{int(np.sum(spread > 1e-3))} of {len(spread)} genomes move by more than 0.001")
+    for k, objective in enumerate(problem.objectives):
+        print(f"\n{objective} (unpushed) on {device.device_kind} ({device.platform}), "
+              f"{'float64' if args.x64 else 'float32'}")
+        print(" | ".join(f"{h:>10}" for h in ["genome", *table, "spread"]))
+        for i, path in enumerate(args.genomes):
+            cells = [Path(path).parent.name, *(f"{table[c][i][k]:.4f}" for c in table),
+                     f"{spread[i, k]:.4f}"]
+            print(" | ".join(f"{c:>10}" for c in cells))
+        print(f"median spread {np.median(spread[:, k]):.4f}, largest {spread[:, k].max():.4f}; "
+              f"{int(np.sum(spread[:, k] > 1e-3))} of {len(spread)} genomes move by more than "
+              "0.001")
     if args.json:
         Path(args.json).write_text(json.dumps({
             "device": device.device_kind, "platform": device.platform,
             "dtype": "float64" if args.x64 else "float32",
-            "genomes": [str(p) for p in args.genomes], "fitness": table,
+            "objectives": list(problem.objectives),
+            "genomes": [Path(p).parent.name for p in args.genomes], "fitness": table,
             "spread": spread.tolist(), "seconds_with_compile": seconds}, indent=2))
     return 0
 

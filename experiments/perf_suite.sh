@@ -20,6 +20,16 @@
 #           (walk), packed into walkers.tgz (RESUME as for coevolve);
 # eq10      the same run under the paper's eq. 10 (`--objective distance`), into eq10.tgz
 #           (resume with RESUME_EQ10).
+# detcost   the benchmark at population 100 without and with --xla_gpu_deterministic_ops
+#           (no C engine): what the flag costs;
+# batch     experiments/batch_sensitivity.py: the committed walkers scored alone, in batches of
+#           8, 100 and 1000 and as recorded, float32, without and with the deterministic flag;
+# together  five runs at once, sharing the GPU, each until $STOP_AT seconds: the GA at
+#           population 100 for 300 generations (`ga`), and experiment C's calculations 1
+#           (movability, efficiency) and 2 (movability, stability) with VEGA and with NSGA-II
+#           (`c1_vega`, `c1_nsga2`, `c2_vega`, `c2_nsga2`; population 100, --seeds 2). Each run
+#           continues from /tmp/<name>_run when a warm machine still has it, else from
+#           $RESUME_DIR/<name>.tgz when given; each is packed into OUT_DIR/<name>.tgz.
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -54,6 +64,23 @@ timed_run() {  # name, then coevolve flags of a new run: 300 generations until $
   tail -n 3 "$run/history.csv"
   cp "$run/history.csv" "$out/${name}_history.csv"
   tar czf "$out/$name.tgz" -C "$run" .
+}
+
+together_run() {  # name, then coevolve flags of a new run (300 generations until $STOP_AT)
+  local name=$1 run=/tmp/$1_run; shift
+  local args=("$@" --out "$run")
+  if [ -f "$run/config.json" ]; then
+    args=(--resume "$run")
+  elif [ -n "${RESUME_DIR:-}" ] && [ -f "$RESUME_DIR/$name.tgz" ]; then
+    mkdir -p "$run" && tar xzf "$RESUME_DIR/$name.tgz" -C "$run"
+    args=(--resume "$run")
+  fi
+  local limit=$(( ${STOP_AT:-500} - SECONDS ))
+  echo "== $name: coevolve ${args[*]} --generations 300 for at most $limit s"
+  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py \
+    "${args[@]}" --generations 300 --no-progress > "$out/$name.log" 2>&1
+  echo "== $name: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
+  tar czf "$out/$name.tgz" --exclude=videos -C "$run" .
 }
 
 for part in "$@"; do
@@ -91,6 +118,29 @@ for part in "$@"; do
     seeds) timed_run seeds32 --pop 100 --seeds 32 ;;
     walkers) timed_run walkers --pop 100 --seeds 8 ;;
     eq10) RESUME=${RESUME_EQ10:-} timed_run eq10 --pop 100 --seeds 8 --objective distance ;;
+    detcost)
+      bench plain --sizes 100 --no-native
+      XLA_FLAGS=--xla_gpu_deterministic_ops=true bench deterministic --sizes 100 --no-native
+      ;;
+    batch)
+      timeout 300 $py experiments/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
+        --json "$out/batch_float32.json"
+      XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 300 $py \
+        experiments/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
+        --json "$out/batch_float32_deterministic.json"
+      ;;
+    together)
+      together_run ga --pop 100 --no-render &
+      together_run c1_vega --no-render --pop 100 --seeds 2 --objectives movability,efficiency \
+        --algorithm vega &
+      together_run c1_nsga2 --no-render --pop 100 --seeds 2 --objectives movability,efficiency \
+        --algorithm nsga2 &
+      together_run c2_vega --no-render --pop 100 --seeds 2 --objectives movability,stability \
+        --algorithm vega &
+      together_run c2_nsga2 --no-render --pop 100 --seeds 2 --objectives movability,stability \
+        --algorithm nsga2 &
+      wait
+      ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done
