@@ -266,11 +266,11 @@ def _print_summary(folder: Path) -> None:
         print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
         print(f"results in {folder}")
         return
-    lengths = ", ".join(f"{k} {v:.4f} m" for k, v in best["lengths_m"].items())
+    body = "".join(f"{k} {v:.4f} m, " for k, v in best.get("lengths_m", {}).items())
     ep = best["episode"]
-    print(f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); {lengths}; "
-          f"walked {ep['distance_m']:.3f} m in {ep['time_alive_s']:.2f} s"
-          f"{' then fell' if ep['fell'] else ''}")
+    alive = ep.get("time_alive_s", ep.get("time_walked_s"))
+    print(f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); {body}"
+          f"walked {ep['distance_m']:.3f} m in {alive:.2f} s{' then fell' if ep['fell'] else ''}")
     if "walks" in ep:
         print(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: {ep['steps']} "
               f"alternating steps, mean forward speed {ep['speed_m_s']:.3f} m/s, upper body "

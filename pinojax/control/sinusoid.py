@@ -13,6 +13,8 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from pinojax.control.base import Controller
+
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
@@ -38,3 +40,22 @@ def target_angle(params: SinusoidParams, initial_rad: jax.Array, time_s) -> jax.
                     params.cos_phase_rad)
     return (initial_rad + a / w * (jnp.cos(p1) - jnp.cos(w * time_s + p1))
             + b / w * (jnp.sin(w * time_s + p2) - jnp.sin(p2)))
+
+
+def make(initial_rad, walking_index) -> Controller:
+    """Eq. 1 as a `Controller` of a robot with J joints: the joints `walking_index` (W,) follow
+    `target_angle` from their initial angle; every other joint's target is its initial angle
+    `initial_rad` (J,) [rad], so the PD law holds it there. Params: `SinusoidParams` of W
+    joints. The controller has no state (an empty array)."""
+    initial = jnp.asarray(initial_rad)
+    walking = jnp.asarray(walking_index)
+
+    def init(params):
+        return jnp.zeros(())
+
+    def step(params, state, obs, dt_s):
+        start = initial.astype(obs.joint_angles_rad.dtype)
+        moving = target_angle(params, start[walking], obs.time_s)
+        return state, start.at[walking].set(moving)
+
+    return Controller(init=init, step=step)

@@ -15,6 +15,7 @@ from pinojax.problems.base import Problem
 
 _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
+    "pino_controller": "pinojax.problems.pino_controller:make",
 }
 
 

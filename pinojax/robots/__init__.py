@@ -13,7 +13,7 @@ from typing import Any, Callable
 import mujoco
 import numpy as np
 
-from pinojax.robots import biped10, biped10_edit
+from pinojax.robots import biped10, biped10_edit, pino
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +65,23 @@ BIPED10 = Robot(
     edit_geometry=biped10_edit.edit_geometry,
 )
 
-REGISTRY = {BIPED10.name: BIPED10}
+PINO26 = Robot(
+    name="pino26",
+    mjcf=pino.mjcf,
+    spec=pino.DEFAULT_SPEC,
+    length_names=(),
+    joint_names=pino.JOINT_NAMES,
+    joint_range_rad=pino.JOINT_RANGE_RAD,
+    fall_geoms=pino.FALL_GEOMS,
+    foot_geoms=tuple(tuple(f"{side}_foot_c{i}" for i in range(4)) for side in "lr"),
+    foot_sensors=("l_touch", "r_touch"),
+    upper_body="head",  # its tilt is eq. 2's neck angle
+    root_body="pelvis",
+    morphology_index=lambda mj_model: None,
+    edit_geometry=lambda model, index, lengths, spec: {},  # a fixed body
+)
+
+REGISTRY = {BIPED10.name: BIPED10, PINO26.name: PINO26}
 
 
 def get(name: str) -> Robot:
