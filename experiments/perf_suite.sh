@@ -29,7 +29,9 @@
 #           (movability, efficiency) and 2 (movability, stability) with VEGA and with NSGA-II
 #           (`c1_vega`, `c1_nsga2`, `c2_vega`, `c2_nsga2`; population 100, --seeds 2). Each run
 #           continues from /tmp/<name>_run when a warm machine still has it, else from
-#           $RESUME_DIR/<name>.tgz when given; each is packed into OUT_DIR/<name>.tgz.
+#           $RESUME_DIR/<name>.tgz when given; each is packed into OUT_DIR/<name>.tgz. With
+#           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
+#           paper; the comparison with the hand-designed gait after it stops), into pino.tgz.
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -81,6 +83,22 @@ together_run() {  # name, then coevolve flags of a new run (300 generations unti
     "${args[@]}" --generations 300 --no-progress > "$out/$name.log" 2>&1
   echo "== $name: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
   tar czf "$out/$name.tgz" --exclude=videos -C "$run" .
+}
+
+pino_run() {  # experiment A at table 1 (population 100, 300 generations, 10 s) until $STOP_AT
+  local run=/tmp/pino_run args
+  if [ -f "$run/config.json" ]; then args=(--resume "$run")
+  elif [ -n "${RESUME_DIR:-}" ] && [ -f "$RESUME_DIR/pino.tgz" ]; then
+    mkdir -p "$run" && tar xzf "$RESUME_DIR/pino.tgz" -C "$run"; args=(--resume "$run")
+  else args=(--preset paper --out "$run"); fi
+  local limit=$(( ${STOP_AT:-500} - SECONDS ))
+  echo "== pino: pino_controller.py ${args[*]} for at most $limit s"
+  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 60 "$limit" $py \
+    experiments/pino_controller.py "${args[@]}" --no-render --no-progress > "$out/pino.log" 2>&1
+  echo "== pino: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
+  [ -f "$run/comparison.csv" ] || timeout 120 $py experiments/pino_controller.py \
+    --compare-only "$run" >> "$out/pino.log" 2>&1
+  tar czf "$out/pino.tgz" --exclude=videos -C "$run" .
 }
 
 for part in "$@"; do
@@ -139,6 +157,7 @@ for part in "$@"; do
         --algorithm vega &
       together_run c2_nsga2 --no-render --pop 100 --seeds 2 --objectives movability,stability \
         --algorithm nsga2 &
+      pino_run &
       wait
       ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
