@@ -19,11 +19,15 @@ from pinojax.io.checkpoint import restore_checkpoint
 
 pytestmark = pytest.mark.slow  # separate processes: deselect with -m "not slow"
 
-GENERATIONS, POPULATION, SEEDS = 3, 8, 2
-#: The run both tests make, as coevolve flags (4 / 8 solver iterations: see conftest).
-RUN_FLAGS = ["--pop", str(POPULATION), "--generations", str(GENERATIONS), "--seeds", str(SEEDS),
-             "--timestep-s", "0.002", "--episode-s", "0.3", "--solver-iterations", "4",
-             "--ls-iterations", "8"]
+GENERATIONS, POPULATION, SEEDS = 3, 16, 2
+
+#: The one-process run, as coevolve flags: ZDT1 (tests/zdt_problem.py), with the GA and with
+#: VEGA, whose archive is replicated over the devices while the population is split. Sharding
+#: splits only the population axis; the problem's evaluation is per genome, so what this
+#: checks (the layout, the gathers selection needs, the archive) does not depend on the
+#: problem, and ZDT1 compiles in a second where the biped took a minute and a half.
+RUN_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop",
+             str(POPULATION), "--generations", str(GENERATIONS), "--seeds", str(SEEDS)]
 
 SCRIPT = textwrap.dedent(f"""
     import sys
@@ -31,24 +35,32 @@ SCRIPT = textwrap.dedent(f"""
     from pinojax import cli, problems, runner
 
     assert len(jax.devices()) == 4, jax.devices()
-    config = cli.parse_coevolve({RUN_FLAGS!r}).config
-    problem = problems.make(config)
-    results = {{}}
-    for devices in (1, 4):
-        step, _ = runner.compiled_step(problem, config.ga, {SEEDS}, devices)
-        state = runner.place(runner.initial_state(config, problem),
-                             runner.state_sharding(devices, config.ga))
-        history = []
-        for _ in range(config.generations):
-            state, metrics = step(state, config.ga)
-            history.append(np.asarray(metrics["fitness/mean"]))
-        if devices == 4:
-            assert len(state.population.sharding.device_set) == 4, state.population.sharding
-        results[devices] = (np.asarray(state.population), np.array(history))
-    np.testing.assert_allclose(results[1][1], results[4][1], rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(results[1][0], results[4][0], rtol=1e-5, atol=1e-6)
-    np.savez(sys.argv[1], population=results[1][0], fitness_mean=results[1][1])
-    print("SHARDED-EQUAL", np.abs(results[1][0] - results[4][0]).max())
+    saved = {{}}
+    for algorithm in ("ga", "vega"):
+        config = cli.parse_coevolve({RUN_FLAGS!r} + ["--algorithm", algorithm]).config
+        problem = problems.make(config)
+        results = {{}}
+        for devices in (1, 4):
+            step, _ = runner.compiled_step(problem, config.ga, {SEEDS}, devices)
+            state = runner.place(runner.initial_state(config, problem),
+                                 runner.state_sharding(devices, config.ga))
+            history = []
+            for _ in range(config.generations):
+                state, metrics = step(state, config.ga)
+                history.append(np.asarray(metrics["fitness/mean"]))
+            if devices == 4:
+                assert len(state.population.sharding.device_set) == 4, state.population.sharding
+            results[devices] = (np.asarray(state.population), np.array(history),
+                                jax.tree_util.tree_map(np.asarray, state.archive))
+        np.testing.assert_allclose(results[1][1], results[4][1], rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(results[1][0], results[4][0], rtol=1e-5, atol=1e-6)
+        for name in results[1][2]:
+            np.testing.assert_allclose(results[1][2][name], results[4][2][name], rtol=1e-5,
+                                       atol=1e-6)
+        saved[algorithm + "_population"] = results[1][0]
+        saved[algorithm + "_fitness_mean"] = results[1][1]
+    np.savez(sys.argv[1], **saved)
+    print("SHARDED-EQUAL", sorted(saved))
 """)
 
 
@@ -61,14 +73,16 @@ def _env(host_devices: int) -> dict:
 def single_device(tmp_path_factory):
     """The run on one device and on four of one process: (stdout, saved single-device arrays)."""
     path = tmp_path_factory.mktemp("sharding") / "single.npz"
-    done = subprocess.run([sys.executable, "-c", SCRIPT, str(path)], env=_env(4),
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(path)], env=_zdt_env(4),
                           capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     return done.stdout, np.load(path)
 
 
 def test_sharded_run_equals_single_device(single_device):
-    assert "SHARDED-EQUAL" in single_device[0]
+    stdout, saved = single_device
+    assert "SHARDED-EQUAL" in stdout
+    assert saved["vega_population"].shape == (SEEDS, POPULATION, 8)
 
 
 def _free_port() -> int:
