@@ -104,6 +104,23 @@ def no_push(dtype=jnp.float32) -> Push:
     return Push(time_s=jnp.array(jnp.inf, dtype), velocity_m_s=jnp.zeros(2, dtype))
 
 
+def random_pushes(key: jax.Array, count: int, sim: SimConfig, dtype,
+                  fixed_size: bool = False) -> Push:
+    """`count` pushes (a leading (count,) axis) as `sim` says: each at a uniform time between
+    `push_earliest_fraction` and `push_latest_fraction` of the episode, in a uniform horizontal
+    direction, of size up to `push_max_m_s` (uniform over the disc of that radius), or exactly
+    `push_max_m_s` with `fixed_size`."""
+    key_time, key_angle, key_size = jax.random.split(key, 3)
+    episode_s = sim.control_steps * sim.control_dt_s
+    time_s = episode_s * jax.random.uniform(
+        key_time, (count,), dtype, sim.push_earliest_fraction, sim.push_latest_fraction)
+    angle = jax.random.uniform(key_angle, (count,), dtype, 0.0, 2 * jnp.pi)
+    size = sim.push_max_m_s * (jnp.ones((count,), dtype) if fixed_size else
+                               jnp.sqrt(jax.random.uniform(key_size, (count,), dtype)))
+    velocity = size[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], axis=-1)
+    return Push(time_s=time_s, velocity_m_s=velocity)
+
+
 def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
     """A copy of `mj_model` with the timestep, integrator and solver settings of `sim`."""
     mj_model = copy.deepcopy(mj_model)

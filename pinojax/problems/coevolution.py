@@ -161,14 +161,7 @@ class CoevolutionProblem:
         sim, dtype = self.sim, self.model.opt.timestep.dtype
         if not sim.push_max_m_s > 0:
             return None
-        key_time, key_angle, key_size = jax.random.split(key, 3)
-        episode_s = sim.control_steps * sim.control_dt_s
-        time_s = episode_s * jax.random.uniform(
-            key_time, (count,), dtype, sim.push_earliest_fraction, sim.push_latest_fraction)
-        angle = jax.random.uniform(key_angle, (count,), dtype, 0.0, 2 * jnp.pi)
-        size = sim.push_max_m_s * jnp.sqrt(jax.random.uniform(key_size, (count,), dtype))
-        velocity = size[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], axis=-1)
-        return rollout.Push(time_s=time_s, velocity_m_s=velocity)
+        return rollout.random_pushes(key, count, sim, dtype)
 
     def evaluate(self, population: jax.Array,
                  pushes: rollout.Push | None = None) -> rollout.EpisodeMetrics:

@@ -179,7 +179,7 @@ class PinoControllerProblem:
         sim, dtype = self.sim, self.model.opt.timestep.dtype
         if not sim.push_max_m_s > 0:
             return None
-        return _pushes(key, count, sim, dtype)
+        return rollout.random_pushes(key, count, sim, dtype)
 
     def evaluate(self, population, pushes=None, friction_scale=None):
         """Episode metrics (P, ...) of a population of controllers (P, G); optionally pushed
@@ -318,7 +318,7 @@ class PinoControllerProblem:
         dtype = self.model.opt.timestep.dtype
         key_push, key_friction = jax.random.split(key)
         sim = dataclasses.replace(self.sim, push_max_m_s=push_m_s)
-        push = _pushes(key_push, count, sim, dtype, fixed_size=True)
+        push = rollout.random_pushes(key_push, count, sim, dtype, fixed_size=True)
         scale = jax.random.uniform(key_friction, (count,), dtype, *friction)
         return Perturbation(push=push, friction_scale=scale)
 
@@ -355,18 +355,6 @@ def episode_terms(metrics) -> dict:
             "time_walked_s": float(metrics.time_alive_s),
             "distance_m": float(metrics.distance_m), "fell": bool(metrics.fell),
             "stalled": bool(metrics.stalled), "diverged": bool(metrics.diverged)}
-
-
-def _pushes(key, count, sim: SimConfig, dtype, fixed_size: bool = False) -> rollout.Push:
-    key_time, key_angle, key_size = jax.random.split(key, 3)
-    episode_s = sim.control_steps * sim.control_dt_s
-    time_s = episode_s * jax.random.uniform(key_time, (count,), dtype,
-                                            sim.push_earliest_fraction, sim.push_latest_fraction)
-    angle = jax.random.uniform(key_angle, (count,), dtype, 0.0, 2 * jnp.pi)
-    size = sim.push_max_m_s * (jnp.ones((count,), dtype) if fixed_size else
-                               jnp.sqrt(jax.random.uniform(key_size, (count,), dtype)))
-    velocity = size[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], axis=-1)
-    return rollout.Push(time_s=time_s, velocity_m_s=velocity)
 
 
 def _scaled_friction(model, scale):

@@ -34,6 +34,8 @@ import math
 
 import numpy as np
 
+from pinojax.robots.mjcf_parts import foot_corner_spheres, scene_footer, scene_header
+
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw")
 JOINT_NAMES = (tuple(f"{s}_{j}" for s in "lr" for j in LEG_JOINTS)
@@ -201,13 +203,9 @@ def _foot(side, spec: PinoSpec, rgba):
     m = spec.foot_kg
     inertia = (m * (spec.foot_width_m**2 + t**2) / 12, m * (spec.foot_length_m**2 + t**2) / 12,
                m * (spec.foot_length_m**2 + spec.foot_width_m**2) / 12)
-    corners = "\n".join(
-        f'<geom name="{side}_foot_c{i}" type="sphere" size="{s:.12g}" '
-        f'pos="{cx:.12g} {cy:.12g} {-t:.12g}" contype="2" conaffinity="1" '
-        f'friction="{spec.floor_friction:.12g} 0.005 0.0001" '
-        f'solref="{spec.contact_timeconst_s:.12g} 1" rgba="{rgba}"/>'
-        for i, (cx, cy) in enumerate([(x_back + s, half_w), (x_back + s, -half_w),
-                                      (x_front - s, half_w), (x_front - s, -half_w)]))
+    corners = foot_corner_spheres(side, x_back=x_back, x_front=x_front, half_width=half_w,
+                                  depth=t, radius=s, friction=spec.floor_friction,
+                                  timeconst_s=spec.contact_timeconst_s, rgba=rgba)
     return f"""<body name="{side}_foot" pos="0 0 {-spec.ankle_bracket_m:.12g}">
 {_joint(f"{side}_ankle_roll", "1 0 0")}
 <inertial pos="{centre_x:.12g} 0 {-t / 2:.12g}" mass="{m:.12g}" diaginertia="{_fmt(inertia)}"/>
@@ -281,27 +279,9 @@ def mjcf(lengths=None, spec: PinoSpec = DEFAULT_SPEC, *, timestep_s: float = 0.0
     """
     if lengths is not None and len(lengths):
         raise ValueError("the PINO humanoid has no evolvable lengths")
-    actuators = "\n".join(
-        f'<motor name="{j}" joint="{j}" gear="1" ctrllimited="true" '
-        f'ctrlrange="{-lim:.12g} {lim:.12g}"/>'
-        for j, lim in zip(JOINT_NAMES, spec.torque_limits_nm()))
+    limits = dict(zip(JOINT_NAMES, spec.torque_limits_nm()))
     pelvis_inertia = spec.pelvis_kg * spec.pelvis_width_m**2 / 12
-    return f"""<mujoco model="{name}">
-<compiler angle="radian" autolimits="true"/>
-<option timestep="{timestep_s:.12g}" integrator="{integrator}" cone="pyramidal"/>
-<default>
-<joint armature="{spec.armature_kg_m2:.12g}" damping="{spec.joint_damping_nms:.12g}" limited="true"/>
-<geom contype="0" conaffinity="0" condim="3"/>
-</default>
-<visual><global offwidth="1280" offheight="720"/></visual>
-<asset>
-<texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.85 0.95" rgb2="0.35 0.45 0.6" width="256" height="256"/>
-<texture name="grid" type="2d" builtin="checker" rgb1="0.9 0.9 0.9" rgb2="0.75 0.75 0.75" width="300" height="300"/>
-<material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
-</asset>
-<worldbody>
-<light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-<geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2" friction="{spec.floor_friction:.12g} 0.005 0.0001" solref="{spec.contact_timeconst_s:.12g} 1"/>
+    return f"""{scene_header(name, spec, timestep_s=timestep_s, integrator=integrator)}
 <body name="pelvis" pos="0 0 {standing_height_m(spec):.12g}">
 <freejoint name="root"/>
 <inertial pos="0 0 0.01" mass="{spec.pelvis_kg:.12g}" diaginertia="{_fmt((pelvis_inertia,) * 3)}"/>
@@ -324,13 +304,4 @@ def mjcf(lengths=None, spec: PinoSpec = DEFAULT_SPEC, *, timestep_s: float = 0.0
 {_leg("l", spec)}
 {_leg("r", spec)}
 </body>
-</worldbody>
-<actuator>
-{actuators}
-</actuator>
-<sensor>
-<touch name="l_touch" site="l_sole"/>
-<touch name="r_touch" site="r_sole"/>
-</sensor>
-</mujoco>
-"""
+{scene_footer(limits)}"""
