@@ -180,3 +180,13 @@ def test_elites_keep_their_fitness_unless_reevaluated(reevaluate):
         assert drops > 0  # the same elite scores anew under each generation's noise
     else:
         assert drops == 0
+
+
+def test_the_knee_point_is_the_most_balanced_member_of_the_front():
+    from pinojax.io.results import knee_index
+    l_shape = np.array([[0.0, 20.0], [0.02, 3.0], [0.7, 0.5], [1.2, 0.1]])
+    assert knee_index(l_shape) == 2  # not an extreme, though (1.2, 0.1) is nearest the ideal
+    x = np.linspace(0.0, 1.0, 11)
+    convex = np.stack([x, 1.0 - x**2], axis=1)
+    assert knee_index(convex) == 6  # scaled min(x, 1 - x^2) is largest at x = 0.6
+    assert knee_index(np.array([[1.0, 2.0]])) == 0  # a front of one

@@ -202,12 +202,13 @@ PARETO = "pareto.csv"
 
 
 def knee_index(fitness: np.ndarray) -> int:
-    """The front's knee point (F, K): the row closest to the ideal point (the best of each
-    objective), every objective scaled to [0, 1] over the front (a flat one counts as 1)."""
+    """The front's knee point (F, K): the most balanced row, whose worst objective is best
+    when every objective is scaled to [0, 1] over the front (a flat one counts as 1). Unlike
+    the row nearest the ideal point, this never picks an extreme of an L-shaped front."""
     low, high = fitness.min(axis=0), fitness.max(axis=0)
     span = np.where(high > low, high - low, 1.0)
     scaled = np.where(high > low, (fitness - low) / span, 1.0)
-    return int(np.argmin(np.linalg.norm(1.0 - scaled, axis=1)))
+    return int(np.argmax(scaled.min(axis=1)))
 
 
 def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, seed: int) -> None:
