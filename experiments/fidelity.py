@@ -5,7 +5,9 @@ robots it evolves walk as far in a converged simulation. This script takes a run
 population of its latest checkpoint (the evolved children, elites included), and keeps the
 `--top` robots that walk farthest under the run's own setting. It then simulates those robots
 
-- in MJX (float32, as runs use it) under every candidate setting of `--candidates`, and
+- in MJX (float32, as runs use it) under every candidate setting of `--candidates` (the whole
+  population is simulated, in the batch it was ranked in, and the top robots' results kept),
+  and
 - in native MuJoCo (float64) under the reference: the paper's RK4 at 0.2 ms with the
   controller at 1 ms, and a converged solver (`--ref-iterations` Newton iterations,
   `--ref-ls-iterations` line-search iterations, tolerance `--ref-tolerance`),
@@ -198,7 +200,10 @@ def main(argv=None) -> dict:
     print(header)
     rows = []
     for sim in candidates:
-        result = mjx_distances(genes, sim)
+        # The whole population, as it was ranked: one program per setting (the run's own one
+        # is not compiled twice), and every robot simulated in the batch it was ranked in.
+        result = mjx_distances(population, sim)
+        result = {k: (v[order] if isinstance(v, np.ndarray) else v) for k, v in result.items()}
         stats = compare(result, reference)
         rows.append({"sim": dataclasses.asdict(sim), "label": label(sim), **stats,
                      "distance_m": result["distance_m"].tolist()})

@@ -190,3 +190,22 @@ def test_the_knee_point_is_the_most_balanced_member_of_the_front():
     convex = np.stack([x, 1.0 - x**2], axis=1)
     assert knee_index(convex) == 6  # scaled min(x, 1 - x^2) is largest at x = 0.6
     assert knee_index(np.array([[1.0, 2.0]])) == 0  # a front of one
+
+
+def test_seeds_run_independently_in_one_program():
+    """`seeds_generation_step` of two seeds (one evaluation of both populations, the random
+    conditions of each seed reordered to the genome-major batch) equals each seed run alone."""
+    problem, ga = Noisy(), GAConfig(population_size=8)
+    keys = jax.vmap(jax.random.key)(jnp.arange(2))
+    states = jax.vmap(lambda k: evolve.init_state(k, 8, problem.genome.size, 1, ga))(keys)
+    single = evolve.init_state(jax.random.key(0), 8, problem.genome.size, 1, ga)
+    both = jax.jit(lambda s: evolve.seeds_generation_step(s, ga, problem=problem))
+    alone = jax.jit(lambda s: evolve.generation_step(s, ga, problem=problem))
+    for _ in range(3):
+        states, metrics = both(states)
+        single, single_metrics = alone(single)
+        assert float(metrics["fitness/mean"][0]) == pytest.approx(
+            float(single_metrics["fitness/mean"]), rel=1e-9)
+        assert float(metrics["fitness/mean"][0]) != float(metrics["fitness/mean"][1])
+    np.testing.assert_allclose(np.asarray(states.population[0]), np.asarray(single.population),
+                               rtol=1e-9)

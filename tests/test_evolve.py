@@ -146,25 +146,6 @@ def test_describe_genome_lists_every_segment(capsys):
     assert "42 genes in all" in out
 
 
-def test_seeds_run_independently_in_one_program(tmp_path):
-    two = dataclasses.replace(TINY, seeds=2, generations=2)
-    runner.run(two, tmp_path / "two", progress=False, log=lambda *_: None)
-    rows = read_history(tmp_path / "two")
-    assert sorted({r["seed"] for r in rows}) == [0, 1]
-    seed0 = [r["fitness/mean"] for r in rows if r["seed"] == 0]
-    seed1 = [r["fitness/mean"] for r in rows if r["seed"] == 1]
-    assert seed0 != seed1
-    # Seed 0 of a two-seed run is the single-seed run of seed 0 (same first generations).
-    single = [r["fitness/mean"] for r in read_history_two(tmp_path)]
-    assert single == pytest.approx(seed0, rel=1e-9)  # vmapping reorders float sums only
-
-
-def read_history_two(tmp_path):
-    one = dataclasses.replace(TINY, generations=2)
-    runner.run(one, tmp_path / "one", progress=False, log=lambda *_: None)
-    return read_history(tmp_path / "one")
-
-
 def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, capsys):
     fidelity = load_experiment("fidelity")
     sim = TINY.sim
