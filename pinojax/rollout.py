@@ -22,6 +22,7 @@ import functools
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import mujoco
 from pinojax._mjx import mjx
 
@@ -135,6 +136,27 @@ def configure(mj_model: mujoco.MjModel, sim: SimConfig) -> mjx.Model:
     """The MJX model of `mj_model` under the settings of `sim`, on this process's first device
     (MJX's default, `jax.devices()[0]`, belongs to process 0 in a multi-process run)."""
     return mjx.put_model(with_options(mj_model, sim), device=jax.local_devices()[0])
+
+
+def robot_bytes(model: mjx.Model) -> int:
+    """Bytes of one robot's simulation state (`mjx.Data`) and of its model: the footprint a
+    problem's memory estimate (`Problem.memory_bytes`) scales by the population."""
+    def size(tree):
+        return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(tree)
+                   if hasattr(x, "dtype"))
+
+    return size(jax.eval_shape(lambda: mjx.make_data(model))) + size(model)
+
+
+def evaluate_padded(evaluate, genes):
+    """`evaluate(genes)` of genomes (F, G) (host side) in one batch padded to a power of two,
+    at least 8, so that batches of similar size share a compile; the metrics of the F genomes
+    as NumPy arrays."""
+    genes = np.asarray(genes)
+    count = len(genes)
+    padded = np.resize(genes, (max(8, 1 << (count - 1).bit_length()), genes.shape[1]))
+    return jax.tree_util.tree_map(lambda x: np.asarray(x)[:count],
+                                  evaluate(jnp.asarray(padded)))
 
 
 def initial_data(model: mjx.Model, layout: Layout, initial: InitialState,

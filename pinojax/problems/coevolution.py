@@ -210,17 +210,10 @@ class CoevolutionProblem:
         return out
 
     def memory_bytes(self, count: int) -> int:
-        """About twice the simulation state (`mjx.Data`) and the edited model of each robot:
-        XLA's buffers for the generation step measured 39 KB per genome on the CPU (population
-        16 -> 64) against 24 KB of state and model, float32."""
-        from mujoco import mjx
-
-        def size(tree):
-            return sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(tree)
-                       if hasattr(x, "dtype"))
-
-        data = jax.eval_shape(lambda: mjx.make_data(self.model))
-        return int(2 * count * (size(data) + size(self.model)))
+        """About twice the simulation state and the edited model of each robot: XLA's buffers
+        for the generation step measured 39 KB per genome on the CPU (population 16 -> 64)
+        against 24 KB of state and model (`rollout.robot_bytes`), float32."""
+        return int(2 * count * rollout.robot_bytes(self.model))
 
     @property
     def hypervolume_reference(self) -> tuple[float, ...]:
@@ -244,14 +237,9 @@ class CoevolutionProblem:
         `trivial`: "falls at once" (falls in the first tenth of the episode) or "stands still"
         (upright, its centre of mass moves less than 5 cm), else "".
 
-        The episodes are simulated in one batch, padded to a power of two (at least 8) so that
-        fronts of similar size share a compile."""
-        genes = np.asarray(genes)
-        count = len(genes)
-        padded = np.resize(genes, (max(8, 1 << (count - 1).bit_length()), genes.shape[1]))
-        metrics = self.jit_evaluate(jnp.asarray(padded))
-        walks = np.asarray(gait.walks(metrics, self.sim))[:count]
-        m = jax.tree_util.tree_map(lambda x: np.asarray(x)[:count], metrics)
+        The episodes are simulated in one batch (`rollout.evaluate_padded`)."""
+        m = rollout.evaluate_padded(self.jit_evaluate, genes)
+        walks = np.asarray(gait.walks(m, self.sim))
         lengths = np.asarray(jax.vmap(self.lengths)(jnp.asarray(genes)))
         episode_s = self.sim.control_steps * self.sim.control_dt_s
         trivial = np.where(m.fell & (m.time_alive_s < 0.1 * episode_s), "falls at once",

@@ -214,12 +214,8 @@ class PinoControllerProblem:
         }
 
     def memory_bytes(self, count: int) -> int:
-        """About twice each robot's simulation state (as the biped's estimate)."""
-        from mujoco import mjx
-
-        data = jax.eval_shape(lambda: mjx.make_data(self.model))
-        size = sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(data))
-        return int(2 * count * size)
+        """About twice each robot's simulation state and model (as the biped's estimate)."""
+        return int(2 * count * rollout.robot_bytes(self.model))
 
     def fingerprint(self) -> dict:
         return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
@@ -244,11 +240,7 @@ class PinoControllerProblem:
                                   **self.pd_gains)
 
     def describe(self, genes) -> dict:
-        genes = np.asarray(genes)
-        count = len(genes)
-        padded = np.resize(genes, (max(8, 1 << (count - 1).bit_length()), genes.shape[1]))
-        m = jax.tree_util.tree_map(lambda x: np.asarray(x)[:count],
-                                   self.jit_evaluate(jnp.asarray(padded)))
+        m = rollout.evaluate_padded(self.jit_evaluate, genes)
         return {"time_alive_s": m.time_alive_s, "distance_m": m.distance_m, "fell": m.fell,
                 "stalled": m.stalled}
 
@@ -331,7 +323,7 @@ class PinoControllerProblem:
         for name, genes in gaits.items():
             batch = jnp.broadcast_to(jnp.asarray(genes, self.model.opt.timestep.dtype),
                                      (count, self.genome.size))
-            m = self._jit_compare(batch, perturbation.push, perturbation.friction_scale)
+            m = self.jit_evaluate(batch, perturbation.push, perturbation.friction_scale)
             fitness = np.asarray(objectives.evaluate(("pino",), m, self.sim))[:, 0]
             out[name] = {"time_walked_s": np.asarray(m.time_alive_s),
                          "fell": np.asarray(m.fell),
@@ -342,9 +334,6 @@ class PinoControllerProblem:
                          "energy_j": np.asarray(m.energy_j), "fitness_eq2": fitness}
         return out
 
-    @functools.cached_property
-    def _jit_compare(self):
-        return jax.jit(self.evaluate)
 
 
 def episode_terms(metrics) -> dict:
