@@ -122,13 +122,19 @@ class PinoSpec:
     """PD stiffness of the walking joints (as the biped's): standing costs the ankles about
     1 N*m, a 0.03 rad lag."""
     kd_nms_per_rad: float = 0.3
-    hold_kp_nm_per_rad: float = 300.0
-    """PD stiffness of the joints that hold their angle (a servo's position hold): at 30 the
-    waist sagged 0.39 rad and the hip yaws turned 0.04 rad in 0.5 s of the hand-designed gait;
-    at 300 they move 0.005 and 0.003 rad (the arms and neck 0.001 at most), at 1000 still
-    0.0017 and 0.0011: the torso and the legs load them whatever the gain.
-    At a 1 ms step with the 0.002 kg*m^2 armature this is well inside the explicit limit."""
-    hold_kd_nms_per_rad: float = 3.0
+    hold_kp_nm_per_rad: float = 3000.0
+    """PD stiffness of the joints that hold their angle: the paper locks every joint but the
+    ten walking ones, so these model a locked servo (its full torque at a 1 mrad error). Under
+    the hand-designed gait of 5 s the held joints then move 0.63 mrad at most (a hip yaw, from
+    the foot impacts), in 0.5 s of a stronger gait 0.55 mrad; at 300 they moved 3.5 and 5.4
+    mrad, at 30 the waist sagged 0.39 rad."""
+    hold_damping_nms_per_rad: float = 10.0
+    """The held joints' damping, in the joint rather than in the PD law: MuJoCo's Euler step
+    integrates joint damping implicitly, so it stays stable at any value. As an explicit PD
+    term it would not: a held joint can be as light as its 0.002 kg*m^2 armature, where the
+    1 ms explicit step needs kp dt^2/I + 2 kd dt/I < 4, i.e. kd < 1.25 at this kp (at 3 the
+    arms chattered at their torque limits); at kd 1 the hip yaws moved 1.1 mrad in the 5 s
+    gait. The stiffness alone, kp dt^2/I = 1.5, is inside its limit of 2 (heavily damped)."""
     # The initial (and held) posture [rad]: knees a little bent, feet flat, arms down.
     initial_knee_rad: float = 0.3
     initial_elbow_rad: float = -0.3
@@ -148,10 +154,11 @@ class PinoSpec:
 
     def pd_gains(self) -> tuple[np.ndarray, np.ndarray]:
         """(kp, kd) per joint of `JOINT_NAMES` (26,): the walking joints track eq. 1 with the
-        walking gains, the others hold their angle with the stiffer ones."""
+        walking gains, the others hold their angle with the stiffer kp and no kd (their
+        damping is in the joint: `hold_damping_nms_per_rad`)."""
         walking = np.array([name in WALKING_JOINTS for name in JOINT_NAMES])
         return (np.where(walking, self.kp_nm_per_rad, self.hold_kp_nm_per_rad),
-                np.where(walking, self.kd_nms_per_rad, self.hold_kd_nms_per_rad))
+                np.where(walking, self.kd_nms_per_rad, 0.0))
 
     def initial_posture_rad(self) -> np.ndarray:
         """(26,) initial angles of `JOINT_NAMES`: hips and ankles share the knee bend so that
@@ -190,9 +197,14 @@ def _bracket(mass, length):
             f'diaginertia="{_fmt((inertia, inertia, inertia))}"/>')
 
 
-def _joint(name, axis):
+def _joint(name, axis, spec: PinoSpec):
+    """A hinge; a held joint carries the hold damping (the default class has the walking
+    joints' damping)."""
     lo, hi = dict(zip(JOINT_NAMES, JOINT_RANGE_RAD))[name]
-    return f'<joint name="{name}" type="hinge" axis="{axis}" range="{lo:.12g} {hi:.12g}"/>'
+    damping = ("" if name in WALKING_JOINTS
+               else f' damping="{spec.hold_damping_nms_per_rad:.12g}"')
+    return (f'<joint name="{name}" type="hinge" axis="{axis}" range="{lo:.12g} {hi:.12g}"'
+            f'{damping}/>')
 
 
 def _foot(side, spec: PinoSpec, rgba):
@@ -207,7 +219,7 @@ def _foot(side, spec: PinoSpec, rgba):
                                   depth=t, radius=s, friction=spec.floor_friction,
                                   timeconst_s=spec.contact_timeconst_s, rgba=rgba)
     return f"""<body name="{side}_foot" pos="0 0 {-spec.ankle_bracket_m:.12g}">
-{_joint(f"{side}_ankle_roll", "1 0 0")}
+{_joint(f"{side}_ankle_roll", "1 0 0", spec)}
 <inertial pos="{centre_x:.12g} 0 {-t / 2:.12g}" mass="{m:.12g}" diaginertia="{_fmt(inertia)}"/>
 <geom name="{side}_foot_plate" type="box" size="{spec.foot_length_m / 2:.12g} {spec.foot_width_m / 2:.12g} {t / 2:.12g}" pos="{centre_x:.12g} 0 {-t / 2:.12g}" rgba="{rgba}"/>
 {corners}
@@ -220,19 +232,19 @@ def _leg(side, spec: PinoSpec):
     rgba = "0.2 0.45 0.8 1" if side == "l" else "0.8 0.35 0.2 1"
     b, r = spec.hip_bracket_m, spec.leg_radius_m
     return f"""<body name="{side}_hip_yaw" pos="0 {y:.12g} 0">
-{_joint(f"{side}_hip_yaw", "0 0 1")}
+{_joint(f"{side}_hip_yaw", "0 0 1", spec)}
 {_bracket(spec.bracket_kg, b)}
 <body name="{side}_hip_roll" pos="0 0 {-b:.12g}">
-{_joint(f"{side}_hip_roll", "1 0 0")}
+{_joint(f"{side}_hip_roll", "1 0 0", spec)}
 {_bracket(spec.bracket_kg, b)}
 <body name="{side}_thigh" pos="0 0 {-b:.12g}">
-{_joint(f"{side}_hip_pitch", "0 1 0")}
+{_joint(f"{side}_hip_pitch", "0 1 0", spec)}
 {_capsule(f"{side}_thigh", spec.thigh_m, r, spec.thigh_kg, rgba=rgba)}
 <body name="{side}_shank" pos="0 0 {-spec.thigh_m:.12g}">
-{_joint(f"{side}_knee", "0 1 0")}
+{_joint(f"{side}_knee", "0 1 0", spec)}
 {_capsule(f"{side}_shank", spec.shank_m, r, spec.shank_kg, rgba=rgba)}
 <body name="{side}_ankle" pos="0 0 {-spec.shank_m:.12g}">
-{_joint(f"{side}_ankle_pitch", "0 1 0")}
+{_joint(f"{side}_ankle_pitch", "0 1 0", spec)}
 {_bracket(spec.bracket_kg, spec.ankle_bracket_m)}
 {_foot(side, spec, rgba)}
 </body>
@@ -246,13 +258,13 @@ def _arm(side, spec: PinoSpec):
     y = spec.shoulder_width_m / 2 * (1 if side == "l" else -1)
     r = spec.arm_radius_m
     return f"""<body name="{side}_shoulder" pos="0 {y:.12g} {spec.torso_m - 0.02:.12g}">
-{_joint(f"{side}_shoulder_pitch", "0 1 0")}
-{_joint(f"{side}_shoulder_roll", "1 0 0")}
-{_joint(f"{side}_shoulder_yaw", "0 0 1")}
+{_joint(f"{side}_shoulder_pitch", "0 1 0", spec)}
+{_joint(f"{side}_shoulder_roll", "1 0 0", spec)}
+{_joint(f"{side}_shoulder_yaw", "0 0 1", spec)}
 {_capsule(f"{side}_upper_arm", spec.upper_arm_m, r, spec.upper_arm_kg)}
 <body name="{side}_forearm" pos="0 0 {-spec.upper_arm_m:.12g}">
-{_joint(f"{side}_elbow", "0 1 0")}
-{_joint(f"{side}_wrist_yaw", "0 0 1")}
+{_joint(f"{side}_elbow", "0 1 0", spec)}
+{_joint(f"{side}_wrist_yaw", "0 0 1", spec)}
 {_capsule(f"{side}_forearm", spec.forearm_m, r, spec.forearm_kg)}
 </body>
 </body>"""
@@ -287,14 +299,14 @@ def mjcf(lengths=None, spec: PinoSpec = DEFAULT_SPEC, *, timestep_s: float = 0.0
 <inertial pos="0 0 0.01" mass="{spec.pelvis_kg:.12g}" diaginertia="{_fmt((pelvis_inertia,) * 3)}"/>
 <geom name="pelvis" type="capsule" size="{spec.leg_radius_m:.12g} {spec.pelvis_width_m / 2:.12g}" quat="0.7071067811865476 0.7071067811865476 0 0" rgba="0.3 0.3 0.3 1"/>
 <body name="waist" pos="0 0 {spec.waist_m:.12g}">
-{_joint("waist_yaw", "0 0 1")}
-{_joint("waist_pitch", "0 1 0")}
+{_joint("waist_yaw", "0 0 1", spec)}
+{_joint("waist_pitch", "0 1 0", spec)}
 {_capsule("torso", spec.torso_m - 2 * spec.torso_radius_m, spec.torso_radius_m, spec.torso_kg, direction=+1)}
 {_arm("l", spec)}
 {_arm("r", spec)}
 <body name="neck" pos="0 0 {spec.torso_m:.12g}">
-{_joint("neck_yaw", "0 0 1")}
-{_joint("neck_pitch", "0 1 0")}
+{_joint("neck_yaw", "0 0 1", spec)}
+{_joint("neck_pitch", "0 1 0", spec)}
 <body name="head" pos="0 0 {spec.neck_m + spec.head_radius_m:.12g}">
 <inertial pos="0 0 0" mass="{spec.head_kg:.12g}" diaginertia="{_fmt((0.4 * spec.head_kg * spec.head_radius_m**2,) * 3)}"/>
 <geom name="head" type="sphere" size="{spec.head_radius_m:.12g}" rgba="0.95 0.95 0.95 1"/>
