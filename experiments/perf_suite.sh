@@ -32,6 +32,7 @@
 #           $RESUME_DIR/<name>.tgz when given; each is packed into OUT_DIR/<name>.tgz. With
 #           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
 #           paper; the comparison with the hand-designed gait after it stops), into pino.tgz.
+# pino      experiment A alone, as in `together` (the GPU to itself).
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -160,6 +161,7 @@ for part in "$@"; do
       pino_run &
       wait
       ;;
+    pino) pino_run ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done
