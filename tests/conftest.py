@@ -1,7 +1,10 @@
 """Shared fixtures. Physics checks against the C engine run in float64, so the whole suite does.
 
 Compiled MJX functions are expensive on a CPU (tens of seconds), so they are built once per
-session and shared between tests.
+session and shared between tests, and every compiled program goes to one persistent cache
+folder for the whole test run: the pytest-xdist workers (the suite runs on two, a file per
+worker at a time: `addopts` in pyproject.toml) and the subprocesses they start all read and
+write it, so a program compiled once anywhere in the run is loaded everywhere else.
 """
 
 import functools
@@ -11,11 +14,30 @@ import pathlib
 import sys
 import tempfile
 
-import jax
+# Tests run tiny populations briefly, so compiling dominates their time: XLA's backend
+# optimisations off compile a generation step about a quarter faster (set before JAX starts
+# its backend; the subprocesses inherit it).
+os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
-# The command line keeps compiled programs on disk; the tests keep theirs out of the user's cache.
-os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="pinojax-xla-"))
+
+
+def _compilation_cache() -> str:
+    """The run's cache folder, out of the user's cache: one per pytest-xdist run (its workers
+    share the run's id), else a new one."""
+    run = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if run is None:
+        return tempfile.mkdtemp(prefix="pinojax-xla-")
+    folder = pathlib.Path(tempfile.gettempdir()) / f"pinojax-xla-{run}"
+    folder.mkdir(exist_ok=True)
+    return str(folder)
+
+
+os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _compilation_cache())
+jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402

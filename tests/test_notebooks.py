@@ -1,8 +1,8 @@
 """The notebooks run top to bottom (nbclient, a fresh kernel each) with tiny settings.
 
 Each runs in a temporary working directory; both make a tiny run there (population 8,
-2 generations, 0.3 s episodes). They share a JAX compilation cache folder, so the second one
-loads the compiled generation step instead of compiling it again.
+2 generations, 0.3 s episodes). They share the test run's JAX compilation cache folder, so the
+second one loads the compiled generation step instead of compiling it again.
 """
 
 from pathlib import Path
@@ -21,12 +21,11 @@ CELL_TIMEOUT_S = 300
 
 
 @pytest.fixture(scope="module")
-def environment(tmp_path_factory):
-    """Tiny settings and a shared compilation cache, in the environment kernels inherit."""
+def environment():
+    """Tiny settings in the environment kernels inherit (with the run's compilation cache)."""
     with pytest.MonkeyPatch.context() as patch:
         for name, value in TINY_SETTINGS.items():
             patch.setenv(name, value)
-        patch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path_factory.mktemp("jax_cache")))
         patch.delenv("PINOJAX_NB_RUN_DIR", raising=False)
         yield patch
 
