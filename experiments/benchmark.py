@@ -319,6 +319,11 @@ def benchmark_mjx(setup: Setup, config: BenchmarkConfig, population_size: int, l
         "generation_s": best, "steps_per_s": steps / best, "diverged": diverged,
         # If every robot diverged the loop stopped early and steps_per_s is overstated.
         "simulated_s_max": float(alive_s.max()),
+        # With falls on (--fall-clearance-m 0.001): the steps the robots lived, per second of
+        # the evaluation (what --compaction speeds up).
+        "lived_s_mean": float(alive_s.mean()),
+        "lived_steps_per_s": float(alive_s.sum() / sim.timestep_s / best),
+        "compaction": sim.compaction_sizes(population_size),
         "output_sharding": str(metrics.time_alive_s.sharding),
         "dtype": str(models.qpos0.dtype),
     }
@@ -467,7 +472,9 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
         f"{config.physics_steps} steps = {config.physics_steps * sim.timestep_s:g} s).",
         f"MJX: {device['device_kind']} x{config.devices or 1}, {device['jax_float']}, "
         f"rollout.simulate_population "
-        f"(CPG controller, PD, metrics), falls/stalls disabled; compile = lower+compile.",
+        f"(CPG controller, PD, metrics), "
+        f"{'falls/stalls disabled' if sim.fall_clearance_m < 0 else 'falls and stalls on'}, "
+        f"compaction {sim.compaction or 'off'}; compile = lower+compile.",
         f"physics: {sim.integrator}, dt {sim.timestep_s:g} s, solver {sim.solver_iterations} "
         f"iterations / {sim.line_search_iterations} line search.",
     ]

@@ -33,6 +33,11 @@
 #           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
 #           paper; the comparison with the hand-designed gait after it stops), into pino.tgz.
 # pino      experiment A alone, as in `together` (the GPU to itself).
+# levers    batch compaction: the benchmark at population 1000 with falls and stalls on
+#           (random genomes, 5 s episodes), without and with --compaction 2 (no C engine),
+#           then at population 100 with the C engine (the speed goal's baseline);
+# islands   until $STOP_AT, three runs at once for the time to the first walker: --pop 100,
+#           --seeds 8 and --islands 8, packed into pop100.tgz, seeds8.tgz, islands8.tgz.
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -162,6 +167,18 @@ for part in "$@"; do
       wait
       ;;
     pino) pino_run ;;
+    levers)
+      falls=(--episode-s 5.0 --fall-clearance-m 0.001 --stall-time-s 0.5 --no-native)
+      bench falls_c0 --sizes 1000 "${falls[@]}" --compaction 0
+      bench falls_c2 --sizes 1000 "${falls[@]}" --compaction 2
+      bench native100 --sizes 100
+      ;;
+    islands)
+      together_run pop100 --no-render --pop 100 &
+      together_run seeds8 --no-render --pop 100 --seeds 8 &
+      together_run islands8 --no-render --pop 100 --islands 8 &
+      wait
+      ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done

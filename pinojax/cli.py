@@ -48,6 +48,9 @@ class Coevolve:
     preset: Literal[tuple(PRESETS)] = "default"  # type: ignore[valid-type]
     """Named config to start from: paper (table 2, RK4 at 0.2 ms), default (table 2 GA, Euler
     at 1 ms) or quick (a few minutes on a laptop CPU)."""
+    islands: Optional[int] = None
+    """K islands of --pop genomes in one program: the same as --seeds K with a migration every
+    --migrate-every generations (10 unless given; see there)."""
     out: Optional[Path] = None
     """Run folder (default: runs/<timestamp>)."""
     resume: Optional[Path] = None
@@ -185,7 +188,7 @@ def parse_coevolve(argv) -> Coevolve:
 
 
 #: What --resume lets a command line change: how far the run goes and where it runs.
-RESUMABLE = ("generations", "devices")
+RESUMABLE = ("generations", "devices", "sim.compaction")
 
 
 def _resumed_config(args: Coevolve) -> RunConfig:
@@ -202,9 +205,38 @@ def _resumed_config(args: Coevolve) -> RunConfig:
     refused = [f"--{n.split('.')[-1].replace('_', '-')}" for n in refused]
     refused += ["--out"] * (args.out is not None) + ["--preset"] * (args.preset != "default")
     if refused:
+        flags = (f"--{n.split('.')[-1].replace('_', '-')}" for n in RESUMABLE)
         raise UsageError(f"{', '.join(refused)} cannot be changed when resuming (only "
-                         f"{', '.join('--' + n for n in RESUMABLE)})")
-    return dataclasses.replace(saved, **{n: v for n, v in given.items() if n in RESUMABLE})
+                         f"{', '.join(flags)})")
+    config = saved
+    for name, value in given.items():
+        if name not in RESUMABLE:
+            continue
+        group, _, field = name.rpartition(".")
+        if group:  # a field of ga or sim
+            value = dataclasses.replace(getattr(config, group), **{field: value})
+        config = dataclasses.replace(config, **{group or field: value})
+    return config
+
+
+#: Generations between migrations of `--islands` when --migrate-every is not given.
+ISLAND_MIGRATE_EVERY = 10
+
+
+def with_islands(config: RunConfig, islands: int | None, *,
+                 migrate_every_given: bool = False) -> RunConfig:
+    """`config` as K = `islands` islands: K seeds with migration every
+    `GAConfig.migrate_every` generations if given (0 included: then it is --seeds K), else
+    `ISLAND_MIGRATE_EVERY`; unchanged for None."""
+    if islands is None:
+        return config
+    if config.seeds != 1:
+        raise UsageError("give --islands K or --seeds K, not both")
+    if islands < 2:
+        raise UsageError(f"--islands must be at least 2, got {islands}")
+    every = config.ga.migrate_every if migrate_every_given else ISLAND_MIGRATE_EVERY
+    return dataclasses.replace(config, seeds=islands,
+                               ga=dataclasses.replace(config.ga, migrate_every=every))
 
 
 def coevolve_main(argv=None) -> int:
@@ -224,9 +256,16 @@ def coevolve_main(argv=None) -> int:
         from pinojax import runner
 
         if args.resume is not None:
+            if args.islands is not None:
+                raise UsageError("--islands is a setting of a new run; --resume continues "
+                                 "the run's own")
             config, out = _resumed_config(args), args.resume
         else:
-            config = args.config
+            given = any(a.split("=")[0] == "--migrate-every" for a in argv)
+            config = with_islands(args.config, args.islands, migrate_every_given=given)
+            if config.ga.migrate_every and config.seeds < 2:
+                raise UsageError("islands (--migrate-every) need two or more populations: "
+                                 "give --islands K or --seeds K")
             out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
         folder = runner.run(config, out, resume=args.resume is not None,
                             progress=not args.no_progress, render=not args.no_render)

@@ -106,6 +106,13 @@ class SimConfig:
     walk_pace_m_s: float = 0.1
     """The walk objective credits forward distance up to this mean speed over the episode
     [m/s]: a faster gait scores no more, so lasting the episode is what pays."""
+    compaction: int = 0
+    """Stages of batch compaction in a population's rollout: once at most a quarter of the
+    batch is still running, those robots go on alone in a batch of a quarter the size (then a
+    sixteenth, ...; this many stages), so a generation costs about what its robots live rather
+    than the longest life times the population. 0: the whole batch runs to the end. Each
+    stage is one more rollout in the compiled program. How a run computes, not what: a
+    resumed run may change it (float32 results move as in any other batch)."""
 
     def __post_init__(self):
         if self.integrator not in INTEGRATORS:
@@ -119,6 +126,23 @@ class SimConfig:
             raise ValueError(f"an episode of {self.episode_s} s at {self.control_dt_s} s per "
                              f"control step has {self.control_steps} steps, more than "
                              f"{MAX_CONTROL_STEPS}")
+
+    def fingerprint(self) -> dict:
+        """The settings a checkpoint must share to be resumed: all but `compaction`, which
+        changes how the rollout is batched, not the episode."""
+        out = dataclasses.asdict(self)
+        del out["compaction"]
+        return out
+
+    def compaction_sizes(self, population_size: int) -> tuple[int, ...]:
+        """The batch sizes of the compaction stages after the first (the full batch):
+        P/4, P/16, ... rounded up, `compaction` of them, distinct and smaller than P."""
+        sizes = []
+        for stage in range(1, self.compaction + 1):
+            size = -(-population_size // 4**stage)
+            if size < (sizes[-1] if sizes else population_size):
+                sizes.append(size)
+        return tuple(sizes)
 
     @property
     def control_dt_s(self) -> float:
@@ -141,7 +165,7 @@ class SimConfig:
 
 SIM_RANGES = {
     "timestep_s": (1e-6, 0.1), "episode_s": (1e-3, 3600.0), "control_every": (1, 1000),
-    "chunk_s": (1e-6, 3600.0), "solver_iterations": (1, 1000),
+    "chunk_s": (1e-6, 3600.0), "solver_iterations": (1, 1000), "compaction": (0, 8),
     "line_search_iterations": (1, 1000), "stall_time_s": (1e-3, 1e12),
     "stall_distance_m": (0.0, 100.0), "fall_clearance_m": (-1e12, 1.0),
     "initial_penetration_m": (-0.1, 0.1), "max_speed": (1e-3, 1e12),
@@ -193,6 +217,12 @@ class GAConfig:
     reevaluate_elites: bool = dataclasses.field(default=False, metadata=dict(static=True))
     """Score elites (and archive members) anew each generation instead of keeping the fitness
     they were chosen with (in float32 it moves with the batch, and with the pushes)."""
+    migrate_every: int = dataclasses.field(default=0, metadata=dict(static=True))
+    """Islands (with --seeds K >= 2, the ga algorithm): after every this many generations the
+    best genome of each seed's population, with its fitness, replaces the worst newborn (a row
+    past the elites) of the next seed's, before breeding (seed i to i + 1, the last to the
+    first; the command line refuses it for one population, its own neighbour). 0: the seeds
+    evolve independently."""
     crossover_rate: float = 0.8
     """Probability that a child is a BLX-alpha cross of two parents (else a parent's copy)."""
     mutation_rate: float = 0.05
@@ -207,11 +237,14 @@ class GAConfig:
             "population_size": (2, 10**8), "num_elites": (0, self.population_size - 1),
             "tournament_size": (1, 10**6), "crossover_rate": (0.0, 1.0),
             "mutation_rate": (0.0, 1.0), "mutation_scale": (0.0, 10.0), "blx_alpha": (0.0, 10.0),
-            "archive_size": (0, self.population_size - 1),
+            "archive_size": (0, self.population_size - 1), "migrate_every": (0, 10**9),
         })
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {self.algorithm!r}; choose one of "
                              f"{', '.join(ALGORITHMS)}")
+        if self.migrate_every and self.algorithm != "ga":
+            raise ValueError(f"islands (--migrate-every) need --algorithm ga, not "
+                             f"{self.algorithm}: a migrant is the best genome by one objective")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -298,6 +331,8 @@ class RunConfig:
         if self.ga.algorithm != "ga":  # (folders of the GA alone predate the choice)
             out["algorithm"] = self.ga.algorithm
             out["archive_size"] = self.ga.archive_size
+        if self.ga.migrate_every:
+            out["migrate_every"] = self.ga.migrate_every
         return out
 
 

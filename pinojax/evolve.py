@@ -105,8 +105,39 @@ def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem):
         metrics = problem.evaluate(robots, conditions)
     metrics = jax.tree_util.tree_map(
         lambda x: jnp.swapaxes(x.reshape(size, seeds, *x.shape[1:]), 0, 1), metrics)
+    evaluated = jax.vmap(problem.fitness)(metrics)  # (S, P, K)
+    if ga.migrate_every:
+        states, evaluated, metrics = migrate(states, evaluated, metrics, ga)
     advance = functools.partial(next_state, problem=problem)
-    return jax.vmap(advance, in_axes=(0, 0, None))(states, metrics, ga)
+    return jax.vmap(advance, in_axes=(0, 0, None, 0))(states, metrics, ga, evaluated)
+
+
+def migrate(states: EvolutionState, evaluated: jax.Array, metrics, ga: GAConfig):
+    """The island model's migration, on S evaluated populations (S, P, ...) before breeding.
+
+    When `ga.migrate_every` generations have been evaluated (generation g with
+    (g + 1) % migrate_every == 0), the best genome of island i - 1 (by the first objective,
+    with the fitness the GA keeps for it: `algorithms.ga_kept_fitness`) replaces the worst
+    newborn of island i (the worst row past its E elites, so no elite is lost), together with
+    its fitness and episode metrics; island 0 receives from island S - 1. Otherwise the
+    populations pass unchanged. Returns (states, evaluated, metrics), migrated.
+    """
+    seeds, size = evaluated.shape[:2]
+    kept = jax.vmap(lambda s, f: algorithms.ga_kept_fitness(s, f, ga))(states, evaluated)
+    score = sanitize_fitness(kept[..., 0])                               # (S, P)
+    best = jnp.argmax(score, axis=1)                                     # (S,)
+    newborn = jnp.arange(size) >= ga.num_elites
+    worst = jnp.argmin(jnp.where(newborn, score, jnp.inf), axis=1)       # (S,)
+    islands = jnp.arange(seeds)
+    source = (islands - 1) % seeds
+    due = (states.generation[0] + 1) % ga.migrate_every == 0
+
+    def move(x, kept_rows=None):
+        rows = (x if kept_rows is None else kept_rows)[source, best[source]]
+        return jnp.where(due, x.at[islands, worst].set(rows), x)
+
+    states = dataclasses.replace(states, population=move(states.population))
+    return (states, move(evaluated, kept), jax.tree_util.tree_map(move, metrics))
 
 
 def front_summary(front: jax.Array, reference) -> dict:
@@ -118,10 +149,12 @@ def front_summary(front: jax.Array, reference) -> dict:
     return out
 
 
-def next_state(state: EvolutionState, metrics, ga: GAConfig, *, problem):
-    """Score the evaluated `state.population` (its `metrics`), keep the best, breed the next
-    population by `ga.algorithm`. Returns (state, history columns)."""
-    evaluated = problem.fitness(metrics)  # (P, K)
+def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, problem):
+    """Score the evaluated `state.population` (its `metrics`; or take its fitness (P, K)
+    `evaluated`), keep the best, breed the next population by `ga.algorithm`. Returns
+    (state, history columns)."""
+    if evaluated is None:
+        evaluated = problem.fitness(metrics)  # (P, K)
     with jax.named_scope("breed"):
         key = jax.random.fold_in(state.key, state.generation)
         bred = algorithms.get(ga.algorithm).step(key, state, evaluated, ga)

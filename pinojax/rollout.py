@@ -366,7 +366,8 @@ def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimC
     def chunk_one(model, params, carry):
         return _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry)
 
-    def chunk(carry):
+    def chunk(batch, carry):
+        models, params = batch
         new = jax.vmap(chunk_one, in_axes=(model_axes, 0, 0))(models, params, carry)
         running = _running(sim, carry)
         return jax.tree_util.tree_map(
@@ -376,9 +377,43 @@ def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimC
     start = jax.vmap(lambda m, p, i, k: _start(m, layout, sim, controller, p, i, k),
                      in_axes=(model_axes, 0, 0, 0 if push is not None else None))(
         models, params, initial, push)
+    sizes = sim.compaction_sizes(start.alive.shape[0])
     with jax.named_scope("rollout"):
-        carry = jax.lax.while_loop(lambda c: jnp.any(_running(sim, c)), chunk, start)
+        carry = staged_while(functools.partial(_running, sim), chunk, (models, params), start,
+                             sizes, batch_axes=(model_axes, 0))
     return carry.metrics
+
+
+def _take(tree, axes, index):
+    """The rows `index` of every leaf of `tree` batched on axis 0 (`axes` says which: a prefix
+    tree of 0 and None, or one of them for all)."""
+    def take(axis, subtree):
+        if axis is None:
+            return subtree
+        return jax.tree_util.tree_map(lambda x: x[index], subtree)
+    return jax.tree_util.tree_map(take, axes, tree, is_leaf=lambda x: x is None)
+
+
+def staged_while(running, body, batch, carry, sizes: tuple[int, ...], *, batch_axes=0):
+    """`while any(running(carry)): carry = body(batch, carry)` over a batch (leading axis N of
+    `carry`; of `batch` where `batch_axes` says), with compaction: once at most `sizes[0]`
+    rows are running, the loop goes on with those rows alone, gathered into a batch of that
+    size (the stopped rows that fill it up stay stopped), then at `sizes[1]`, and so on; each
+    smaller batch's result is scattered back into its rows. `body` must leave a row that is
+    not running unchanged, and must compute each row from its own row alone; then the result
+    is the uncompacted loop's, up to rounding that depends on the batch size.
+    """
+    if not sizes:
+        return jax.lax.while_loop(lambda c: jnp.any(running(c)), lambda c: body(batch, c),
+                                  carry)
+    size = sizes[0]
+    carry = jax.lax.while_loop(lambda c: jnp.sum(running(c)) > size,
+                               lambda c: body(batch, c), carry)
+    # The running rows first (at most `size` of them), then stopped ones to fill the batch.
+    index = jnp.argsort(~running(carry), stable=True)[:size]
+    rows = staged_while(running, body, _take(batch, batch_axes, index), _take(carry, 0, index),
+                        sizes[1:], batch_axes=batch_axes)
+    return jax.tree_util.tree_map(lambda x, r: x.at[index].set(r), carry, rows)
 
 
 def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,

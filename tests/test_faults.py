@@ -54,6 +54,9 @@ CASES = [
     (["--pop", "ten"], "--pop"),
     (["--pop", "100000000"], "GiB per cpu device"),  # in range, but not in memory
     (["--algorithm", "nsga3"], "unknown algorithm 'nsga3'; choose one of ga, vega, nsga2"),
+    (["--compaction", "9"], "compaction must be a number in [0, 8], got 9"),
+    (["--islands", "4", "--migrate-every", "-1"], "migrate_every must be a number in [0"),
+    (["--resume", "{ws}/run", "--islands", "2"], "--islands is a setting of a new run"),
     (["--pop", "8", "--archive-size", "8"], "archive_size must be a number in [0, 7], got 8"),
     (["--objectives", "movability,nope"], "unknown objective nope"),
     (["--mutation-rate", "1.5"], "mutation_rate must be a number in [0.0, 1.0], got 1.5"),

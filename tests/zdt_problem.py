@@ -5,7 +5,8 @@ resume and the command line work for any `pinojax.problems.Problem`, and it impo
 
     f1(x) = x_1,   g(x) = 1 + 9 / (n - 1) * sum_{i >= 2} x_i,   f2(x) = g (1 - sqrt(f1 / g))
 
-Both are minimized; the fitness is (-f1, -f2). The Pareto front is f2 = 1 - sqrt(f1), at g = 1.
+Both are minimized; the fitness is (-f1, -f2), or -f1 alone for `--objectives f1` (a
+single-objective problem of no cost). The Pareto front is f2 = 1 - sqrt(f1), at g = 1.
 Use it as `--problem zdt_problem:make` with this folder on the Python path.
 """
 
@@ -28,8 +29,11 @@ class ZDT1:
     objectives = ("f1", "f2")
     hypervolume_reference = (-1.0, -1.0)  # the optimal front's hypervolume is 2/3
 
-    def __init__(self, genes: int = GENES):
+    def __init__(self, genes: int = GENES, objectives: tuple[str, ...] = ("f1", "f2")):
         self.genome = GenomeLayout((Segment("x", genes, 0.0, 1.0, "-", "decision variables"),))
+        self.objectives = tuple(objectives)
+        self.hypervolume_reference = (-1.0,) * len(self.objectives)
+        self._columns = [ZDT1.objectives.index(name) for name in self.objectives]
 
     def sample_conditions(self, key, count):
         return None  # deterministic
@@ -40,7 +44,7 @@ class ZDT1:
         return {"f": jnp.stack([f1, g * (1.0 - jnp.sqrt(f1 / g))], axis=1)}
 
     def fitness(self, metrics):
-        return -metrics["f"]
+        return -metrics["f"][:, self._columns]
 
     def summary(self, fitness, metrics, population):
         return {"zdt/f1_min": jnp.min(metrics["f"][:, 0]), "zdt/f2_min": jnp.min(metrics["f"][:, 1]),
@@ -78,4 +82,4 @@ def make(config) -> ZDT1:
     unknown = set(config.objectives) - set(ZDT1.objectives)
     if unknown:
         raise ValueError(f"unknown objective {', '.join(sorted(unknown))}; ZDT1 has f1, f2")
-    return ZDT1()
+    return ZDT1(objectives=config.objectives)

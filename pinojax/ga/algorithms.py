@@ -68,15 +68,23 @@ def _ga_init(population_size, genome_size, num_objectives, dtype, ga):
     return {}
 
 
-def _ga_step(key, state, fitness, ga: GAConfig) -> Bred:
+def ga_kept_fitness(state, fitness, ga: GAConfig):
+    """The GA's fitness (P, K) of the evaluated `state.population`: as `fitness` says, except
+    that the elites copied into rows [:E] keep the fitness they were chosen with (unless
+    `ga.reevaluate_elites`)."""
     size = fitness.shape[0]
-    if not ga.reevaluate_elites and ga.num_elites:
-        # Rows [:E] are the elites of the parents' fitness, best first (`next_generation`).
-        parents = state.fitness
-        stored = parents[elite_indices(primary(parents), ga.num_elites)]
-        stored = jnp.concatenate([stored, fitness[ga.num_elites:]])
-        carried = (jnp.arange(size) < ga.num_elites) & (state.generation > 0)
-        fitness = _kept(fitness, stored, carried)
+    if ga.reevaluate_elites or not ga.num_elites:
+        return fitness
+    # Rows [:E] are the elites of the parents' fitness, best first (`next_generation`).
+    parents = state.fitness
+    stored = parents[elite_indices(primary(parents), ga.num_elites)]
+    stored = jnp.concatenate([stored, fitness[ga.num_elites:]])
+    carried = (jnp.arange(size) < ga.num_elites) & (state.generation > 0)
+    return _kept(fitness, stored, carried)
+
+
+def _ga_step(key, state, fitness, ga: GAConfig) -> Bred:
+    fitness = ga_kept_fitness(state, fitness, ga)
     population = next_generation(key, state.population, fitness, ga, selection.get(ga.selection))
     front = fitness
     if fitness.shape[1] > 1:

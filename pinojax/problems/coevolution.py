@@ -222,7 +222,7 @@ class CoevolutionProblem:
 
     def fingerprint(self) -> dict:
         return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
-                "sim": dataclasses.asdict(self.sim)}
+                "sim": self.sim.fingerprint()}
 
     # -- the run folder --------------------------------------------------------------------------
 

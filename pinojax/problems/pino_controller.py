@@ -219,7 +219,7 @@ class PinoControllerProblem:
 
     def fingerprint(self) -> dict:
         return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
-                "sim": dataclasses.asdict(self.sim)}
+                "sim": self.sim.fingerprint()}
 
     # -- the run folder --------------------------------------------------------------------------
 

@@ -1,0 +1,44 @@
+"""Batch compaction of the population rollout (`SimConfig.compaction`): the staged loop gives
+the plain loop's result while it runs its late chunks on smaller batches."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pinojax import rollout
+from pinojax.config import SimConfig
+
+
+def test_compaction_sizes_quarter_the_batch_per_stage():
+    assert SimConfig().compaction_sizes(100) == ()
+    assert SimConfig(compaction=2).compaction_sizes(100) == (25, 7)
+    assert SimConfig(compaction=3).compaction_sizes(5) == (2, 1)  # never below one robot
+    assert "compaction" not in SimConfig(compaction=2).fingerprint()  # resumable either way
+
+
+@pytest.mark.parametrize("sizes", [(), (4,), (4, 2), (8, 3, 1)])
+def test_staged_loop_equals_the_plain_loop_on_smaller_batches(sizes):
+    """Sixteen 'robots' that live 1..40 chunks and accumulate a value of their own row and
+    batch input: every row ends as in the plain loop, and each stage runs on its batch size."""
+    lives = jnp.array([3, 40, 1, 7, 7, 12, 2, 30, 5, 5, 9, 1, 22, 4, 16, 11])
+    gains = jnp.arange(16.0) + 0.5
+    traced_sizes = []
+
+    def running(carry):
+        return carry["t"] < carry["life"]
+
+    def body(batch, carry):
+        traced_sizes.append(batch.shape[0])  # at trace time: one entry per stage
+        go = running(carry)
+        return {"t": jnp.where(go, carry["t"] + 1, carry["t"]), "life": carry["life"],
+                "sum": jnp.where(go, carry["sum"] + batch * carry["t"], carry["sum"])}
+
+    start = {"t": jnp.zeros(16, jnp.int32), "life": lives, "sum": jnp.zeros(16)}
+    plain = jax.jit(lambda c: rollout.staged_while(running, body, gains, c, ()))(start)
+    traced_sizes.clear()
+    staged = jax.jit(lambda c: rollout.staged_while(running, body, gains, c, sizes))(start)
+    assert traced_sizes == [16, *sizes]
+    for name in plain:
+        np.testing.assert_array_equal(np.asarray(staged[name]), np.asarray(plain[name]))
+    np.testing.assert_array_equal(np.asarray(plain["t"]), np.asarray(lives))
