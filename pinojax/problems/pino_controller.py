@@ -93,9 +93,10 @@ def hand_designed_params(step_hz: float = 1.5, sway_rad: float = 0.04,
       in its cos term.
     The defaults were picked by a small documented search over these five numbers
     (`experiments/pino_controller.py --hand-search`, 108 gaits in the C engine), not by the GA:
-    the only gait of that grid that stays up for the whole 10 s and moves forward (0.22 m) is a
-    quick sway-and-bend shuffle at 1.5 Hz; every stride of the hip pitches of 0.1 rad or more
-    tipped this robot within 2.4 s, so the best hand design takes no stride.
+    the only gait of that grid that stays up for the whole 10 s and moves forward (0.21 m) is a
+    quick sway-and-bend shuffle at 1.5 Hz; every stride of the hip pitches of 0.08 rad tipped
+    this robot within 3.5 s and those of 0.04 rad that stay up move 6 mm at most, so the best
+    hand design takes no stride.
     """
     w = 2 * math.pi * step_hz
     a, p1 = np.zeros(WALKING), np.zeros(WALKING)

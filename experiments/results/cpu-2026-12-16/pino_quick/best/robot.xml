@@ -21,39 +21,39 @@
       <inertial pos="0 0 0.01" mass="0.45" diaginertia="0.000375 0.000375 0.000375" />
       <geom name="pelvis" type="capsule" size="0.02 0.05" quat="0.7071067811865476 0.7071067811865476 0 0" rgba="0.3 0.3 0.3 1" />
       <body name="waist" pos="0 0 0.03">
-        <joint name="waist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
-        <joint name="waist_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
+        <joint name="waist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
+        <joint name="waist_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
         <inertial pos="0 0 0.04" mass="1.35" diaginertia="0.001935 0.001935 0.00243" />
         <geom name="torso" type="capsule" size="0.06 0.04" pos="0 0 0.04" rgba="0.85 0.85 0.8 1" />
         <body name="l_shoulder" pos="0 0.11 0.18">
-          <joint name="l_shoulder_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
-          <joint name="l_shoulder_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" />
-          <joint name="l_shoulder_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+          <joint name="l_shoulder_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
+          <joint name="l_shoulder_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" damping="10" />
+          <joint name="l_shoulder_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
           <inertial pos="0 0 -0.05" mass="0.16" diaginertia="0.000142333333333 0.000142333333333 1.8e-05" />
           <geom name="l_upper_arm" type="capsule" size="0.015 0.05" pos="0 0 -0.05" rgba="0.85 0.85 0.8 1" />
           <body name="l_forearm" pos="0 0 -0.1">
-            <joint name="l_elbow" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
-            <joint name="l_wrist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+            <joint name="l_elbow" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
+            <joint name="l_wrist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
             <inertial pos="0 0 -0.055" mass="0.1" diaginertia="0.000106458333333 0.000106458333333 1.125e-05" />
             <geom name="l_forearm" type="capsule" size="0.015 0.055" pos="0 0 -0.055" rgba="0.85 0.85 0.8 1" />
           </body>
         </body>
         <body name="r_shoulder" pos="0 -0.11 0.18">
-          <joint name="r_shoulder_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
-          <joint name="r_shoulder_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" />
-          <joint name="r_shoulder_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+          <joint name="r_shoulder_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
+          <joint name="r_shoulder_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" damping="10" />
+          <joint name="r_shoulder_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
           <inertial pos="0 0 -0.05" mass="0.16" diaginertia="0.000142333333333 0.000142333333333 1.8e-05" />
           <geom name="r_upper_arm" type="capsule" size="0.015 0.05" pos="0 0 -0.05" rgba="0.85 0.85 0.8 1" />
           <body name="r_forearm" pos="0 0 -0.1">
-            <joint name="r_elbow" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
-            <joint name="r_wrist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+            <joint name="r_elbow" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
+            <joint name="r_wrist_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
             <inertial pos="0 0 -0.055" mass="0.1" diaginertia="0.000106458333333 0.000106458333333 1.125e-05" />
             <geom name="r_forearm" type="capsule" size="0.015 0.055" pos="0 0 -0.055" rgba="0.85 0.85 0.8 1" />
           </body>
         </body>
         <body name="neck" pos="0 0 0.2">
-          <joint name="neck_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
-          <joint name="neck_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" />
+          <joint name="neck_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
+          <joint name="neck_pitch" type="hinge" axis="0 1 0" range="-1.57079632679 1.57079632679" damping="10" />
           <body name="head" pos="0 0 0.085">
             <inertial pos="0 0 0" mass="0.25" diaginertia="0.0003025 0.0003025 0.0003025" />
             <geom name="head" type="sphere" size="0.055" rgba="0.95 0.95 0.95 1" />
@@ -61,7 +61,7 @@
         </body>
       </body>
       <body name="l_hip_yaw" pos="0 0.05 0">
-        <joint name="l_hip_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+        <joint name="l_hip_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
         <inertial pos="0 0 -0.01" mass="0.08" diaginertia="5.33333333333e-06 5.33333333333e-06 5.33333333333e-06" />
         <body name="l_hip_roll" pos="0 0 -0.02">
           <joint name="l_hip_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" />
@@ -93,7 +93,7 @@
         </body>
       </body>
       <body name="r_hip_yaw" pos="0 -0.05 0">
-        <joint name="r_hip_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
+        <joint name="r_hip_yaw" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" damping="10" />
         <inertial pos="0 0 -0.01" mass="0.08" diaginertia="5.33333333333e-06 5.33333333333e-06 5.33333333333e-06" />
         <body name="r_hip_roll" pos="0 0 -0.02">
           <joint name="r_hip_roll" type="hinge" axis="1 0 0" range="-1.57079632679 1.57079632679" />
@@ -181,5 +181,6 @@
     <numeric name="pinojax/sim/push_earliest_fraction" data="0.3" />
     <numeric name="pinojax/sim/push_latest_fraction" data="0.8" />
     <numeric name="pinojax/sim/walk_pace_m_s" data="0.1" />
+    <numeric name="pinojax/sim/compaction" data="0.0" />
   </custom>
 </mujoco>
