@@ -42,3 +42,23 @@ def test_staged_loop_equals_the_plain_loop_on_smaller_batches(sizes):
     for name in plain:
         np.testing.assert_array_equal(np.asarray(staged[name]), np.asarray(plain[name]))
     np.testing.assert_array_equal(np.asarray(plain["t"]), np.asarray(lives))
+
+
+def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
+    from pinojax import cli
+
+    flags = ["--problem", "zdt_problem:make", "--objectives", "f1", "--pop", "8",
+             "--no-progress", "--no-compile-cache"]
+    folder = tmp_path / "run"
+    assert cli.coevolve_main([*flags, "--generations", "2", "--out", str(folder)]) == 0
+    args = cli.parse_coevolve(["--resume", str(folder), "--generations", "3",
+                               "--compaction", "1"])
+    assert cli._resumed_config(args).sim.compaction == 1
+    assert cli.coevolve_main(["--resume", str(folder), "--generations", "3", "--compaction",
+                              "1", "--no-progress", "--no-compile-cache"]) == 0
+    with pytest.raises(SystemExit):
+        cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--episode-s", "2",
+                           "--no-progress"])
+    err = capsys.readouterr().err
+    assert "--episode-s cannot be changed when resuming (only --generations, --devices, " \
+           "--compaction)" in err, err
