@@ -191,6 +191,11 @@ def parse_coevolve(argv) -> Coevolve:
 RESUMABLE = ("generations", "devices", "sim.compaction")
 
 
+def _flag(field: str) -> str:
+    """The command-line flag of a dotted config field: "sim.compaction" -> "--compaction"."""
+    return "--" + field.split(".")[-1].replace("_", "-")
+
+
 def _resumed_config(args: Coevolve) -> RunConfig:
     """The config saved in the folder to resume, with the flags that may change applied.
 
@@ -202,12 +207,11 @@ def _resumed_config(args: Coevolve) -> RunConfig:
     own = _fields_of_run(saved)
     refused = [name for name, value in given.items()
                if name not in RESUMABLE and value != own[name]]
-    refused = [f"--{n.split('.')[-1].replace('_', '-')}" for n in refused]
+    refused = [_flag(n) for n in refused]
     refused += ["--out"] * (args.out is not None) + ["--preset"] * (args.preset != "default")
     if refused:
-        flags = (f"--{n.split('.')[-1].replace('_', '-')}" for n in RESUMABLE)
         raise UsageError(f"{', '.join(refused)} cannot be changed when resuming (only "
-                         f"{', '.join(flags)})")
+                         f"{', '.join(map(_flag, RESUMABLE))})")
     config = saved
     for name, value in given.items():
         if name not in RESUMABLE:

@@ -336,7 +336,6 @@ class PinoControllerProblem:
         return out
 
 
-
 def episode_terms(metrics) -> dict:
     """Eq. 2's terms of one episode, with units, and how it ended."""
     return {"foot_lift_max_m": float(metrics.foot_lift_max_m),
