@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The GPU measurements behind experiments/PERF.md, in one command:
-#   bash experiments/perf_suite.sh OUT_DIR [bench|big|triton|compile|determinism|coevolve|seeds]...
+#   bash experiments/perf_suite.sh OUT_DIR PART... (the parts are listed below)
 # bench     the benchmark at the default setting (with the C engine on all host cores) and at
 #           the former default of 4 solver iterations / 8 line search;
 # big       the benchmark at 32768 robots, with the C engine;
@@ -38,6 +38,18 @@
 #           then at population 100 with the C engine (the speed goal's baseline);
 # islands   until $STOP_AT, three runs at once for the time to the first walker: --pop 100,
 #           --seeds 8 and --islands 8, packed into pop100.tgz, seeds8.tgz, islands8.tgz.
+# profile   experiments/profile_step.py at population 100 and 16384: kernels per physics step
+#           and kernel time by stage (profile_100.json, profile_16384.json);
+# native    the benchmark at population 100 and 1000 with the C engine on all host cores (the
+#           speed goal's baseline);
+# huge      the benchmark at 16384 and 32768 robots (no C engine: its rate is flat in the
+#           population, `native` measures it);
+# flags     the benchmark at population 100 under XLA flags that might cut per-step latency:
+#           while loops captured in CUDA graphs, and XLA's automatic loop unrolling;
+# cache     compile time of the pop-100 generation step with a persistent compilation cache,
+#           cold and then warm (two processes);
+# firstwalker  `coevolve --pop 100 --seeds 32` until $STOP_AT, packed into seeds32w.tgz (its
+#           history says when the first walker appeared).
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -179,6 +191,30 @@ for part in "$@"; do
       together_run islands8 --no-render --pop 100 --islands 8 &
       wait
       ;;
+    profile)
+      for size in 100 16384; do
+        echo "== profile: population $size"
+        timeout 300 $py experiments/profile_step.py --pop $size --episode-s 0.2 \
+          --json "$out/profile_$size.json" --trace-dir "$out/trace_$size"
+      done
+      ;;
+    native) bench native --sizes 100,1000 ;;
+    huge) bench huge --sizes 16384,32768 --no-native ;;
+    flags)
+      XLA_FLAGS="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL --xla_gpu_graph_min_graph_size=1" \
+        bench cmdbuf_while --sizes 100 --no-native
+      XLA_FLAGS=--xla_gpu_enable_while_loop_unrolling=WHILE_LOOP_UNROLLING_AUTO_UNROLL \
+        bench unroll_auto --sizes 100 --no-native
+      ;;
+    cache)
+      rm -rf /tmp/xla_cold
+      for name in cold warm; do
+        echo "== compile time: persistent cache, $name"
+        timeout 240 $py experiments/compile_time.py --pop 100 --cache /tmp/xla_cold \
+          --json "$out/compile_cache_$name.json"
+      done
+      ;;
+    firstwalker) timed_run seeds32w --pop 100 --seeds 32 ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done

@@ -231,17 +231,21 @@ def _health(model: mjx.Model, data: mjx.Data, layout: Layout, sim: SimConfig):
 def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
                  params, kp: float, kd: float, torque_limit: float, carry: _Carry) -> _Carry:
     """One controller update and `sim.control_every` physics steps, metrics included."""
+    # The named scopes label this step's kernels in a profile (experiments/profile_step.py).
     data, metrics = carry.data, carry.metrics
-    due = ~carry.pushed & (data.time >= carry.push.time_s)
-    root = slice(layout.root_dof, layout.root_dof + 2)
-    data = data.replace(qvel=data.qvel.at[root].add(
-        jnp.where(due, carry.push.velocity_m_s, 0.0).astype(data.qvel.dtype)))
-    obs = observe(model, data, layout)
-    controller_state, targets = controller.step(params, carry.controller_state, obs,
-                                                sim.control_dt_s)
-    torque = pd_torque(targets, obs.joint_angles_rad, obs.joint_velocities_rad_s, kp, kd,
-                       torque_limit)
-    data = data.replace(ctrl=torque)
+    with jax.named_scope("push"):
+        due = ~carry.pushed & (data.time >= carry.push.time_s)
+        root = slice(layout.root_dof, layout.root_dof + 2)
+        data = data.replace(qvel=data.qvel.at[root].add(
+            jnp.where(due, carry.push.velocity_m_s, 0.0).astype(data.qvel.dtype)))
+    with jax.named_scope("controller"):
+        obs = observe(model, data, layout)
+        controller_state, targets = controller.step(params, carry.controller_state, obs,
+                                                    sim.control_dt_s)
+    with jax.named_scope("pd"):
+        torque = pd_torque(targets, obs.joint_angles_rad, obs.joint_velocities_rad_s, kp, kd,
+                           torque_limit)
+        data = data.replace(ctrl=torque)
 
     def physics_step(_, state):
         data, torque_integral, energy, power_max = state
@@ -253,7 +257,15 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
     zero = jnp.zeros((), data.qpos.dtype)
     data, torque_integral, energy, power_max = jax.lax.fori_loop(
         0, sim.control_every, physics_step, (data, zero, zero, zero))
+    with jax.named_scope("metrics"):
+        return _account(model, layout, sim, carry, data, controller_state, torque_integral,
+                        energy, power_max, due)
 
+
+def _account(model, layout, sim, carry, data, controller_state, torque_integral, energy,
+             power_max, due) -> _Carry:
+    """The carry after a control step: health, the stall clock and the episode metrics."""
+    metrics = carry.metrics
     # Health and the stall clock.
     fell, diverged = _health(model, data, layout, sim)
     com = data.subtree_com[layout.root_body]
