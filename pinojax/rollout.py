@@ -232,7 +232,7 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
                  params, kp: float, kd: float, torque_limit: float, carry: _Carry) -> _Carry:
     """One controller update and `sim.control_every` physics steps, metrics included."""
     # The named scopes label this step's kernels in a profile (experiments/profile_step.py).
-    data, metrics = carry.data, carry.metrics
+    data = carry.data
     with jax.named_scope("push"):
         due = ~carry.pushed & (data.time >= carry.push.time_s)
         root = slice(layout.root_dof, layout.root_dof + 2)
