@@ -50,6 +50,13 @@
 #           cold and then warm (two processes);
 # firstwalker  `coevolve --pop 100 --seeds 32` until $STOP_AT, packed into seeds32w.tgz (its
 #           history says when the first walker appeared).
+# warpparts stash the parts of a GPU-only warp-lang install carried in .warp/ (warp.tar.xz.*:
+#           the wheel's files without its CPU compiler, xz-compressed and split, since the wheel
+#           is larger than one call may carry) in /tmp/warp_parts, where they wait on a warm
+#           machine for the next call;
+# warp      once every part is there (warp.tar.xz.sha256 lists them), install warp-lang into
+#           /tmp/site and run experiments/warp_step.py at 100, 1000 and 16384 robots: MJX's JAX
+#           and Warp implementations and the C engine on the same steps (warp_step.json).
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
 shift
@@ -215,6 +222,19 @@ for part in "$@"; do
       done
       ;;
     firstwalker) timed_run seeds32w --pop 100 --seeds 32 ;;
+    warpparts)
+      mkdir -p /tmp/warp_parts && cp .warp/warp.tar.xz.* /tmp/warp_parts/ 2>/dev/null
+      ls -la /tmp/warp_parts
+      ;;
+    warp)
+      if (cd /tmp/warp_parts 2>/dev/null && sha256sum -c --quiet warp.tar.xz.sha256); then
+        cat /tmp/warp_parts/warp.tar.xz.[0-9]* | xz -d | tar x -C /tmp/site
+        timeout 420 $py experiments/warp_step.py --sizes 100,1000,16384 --steps 1000 \
+          --json "$out/warp_step.json"
+      else
+        echo "warp: not every part of warp-lang is on this machine; skipped"
+      fi
+      ;;
     *) echo "unknown part $part" >&2; exit 2 ;;
   esac
 done
