@@ -12,7 +12,9 @@ CPU thunk) is matched to its HLO instruction in the compiled program, and the in
 Printed and written to `--json`:
 
 - kernels per physics step (all robots of the population are one batch: one kernel serves
-  them all) and kernel time per step [us], by stage;
+  them all) and kernel time per step [us], by stage, counting the kernels inside the loop over
+  control steps (those outside it, the episode's start and the loop over chunks, are reported
+  apart);
 - the wall time of a physics step of the whole population [us], from the untraced run;
 - copies and memsets between host and device, per step.
 
@@ -71,8 +73,14 @@ MJX_STAGES = (
 )
 ROLLOUT_STAGES = (("controller", "/controller/"), ("PD law", "/pd/"),
                   ("metrics", "/metrics/"), ("push", "/push/"))
-OTHER = "loop, episode start"
-_INSTRUCTION = re.compile(r"^\s*(?:ROOT\s+)?(%?[\w.\-]+)\s*=.*?op_name=\"([^\"]*)\"")
+PLUMBING = "step loop plumbing"
+UNATTRIBUTED = "unattributed"
+#: Kernels outside the loop over control steps: the episode's start (its `mjx.forward`) and the
+#: loop over chunks. They run once per episode or per chunk, not per physics step.
+OUTSIDE = "outside the step loop"
+_DEFINITION = re.compile(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=")
+_OP_NAME = re.compile(r'op_name="([^"]*)"')
+_OPERAND = re.compile(r"%([\w.\-]+)")
 
 
 def label_mjx_stages() -> None:
@@ -110,21 +118,44 @@ def stage_of(op_name: str) -> str:
     for stage, key in ROLLOUT_STAGES:
         if key in op_name:
             return stage
-    return OTHER
+    # The control steps are a loop in the loop over chunks.
+    return PLUMBING if op_name.count("while/body") >= 2 else OUTSIDE
 
 
 def instruction_names(hlo_text: str) -> dict[str, str]:
-    """{instruction name: op_name} for every instruction of optimized HLO text that has one.
+    """{instruction name: op_name} for the instructions of optimized HLO text.
 
-    Names are stored as written and with '.' and '-' replaced by '_', the form GPU kernel
-    names take."""
-    names = {}
+    An instruction that XLA created without a name stack (a copy, or a dot it split off) takes
+    the op_name of its first operand that has one, looked up to a few operands deep. Names are
+    stored as written and with '.' and '-' replaced by '_', the form GPU kernel names take."""
+    op_names, operands = {}, {}
     for line in hlo_text.splitlines():
-        match = _INSTRUCTION.match(line)
-        if match:
-            name = match.group(1).lstrip("%")
-            names[name] = match.group(2)
-            names[re.sub(r"[.\-]", "_", name)] = match.group(2)
+        match = _DEFINITION.match(line)
+        if not match:
+            continue
+        name = match.group(1)
+        rest = line[match.end():]
+        meta = _OP_NAME.search(rest)
+        if meta:
+            op_names[name] = meta.group(1)
+        call = rest.split("),", 1)[0]  # the operand list, before the attributes
+        operands[name] = _OPERAND.findall(call)
+
+    def resolve(name, depth=0):
+        if name in op_names or depth > 4:
+            return op_names.get(name)
+        for operand in operands.get(name, ()):
+            found = resolve(operand, depth + 1)
+            if found:
+                return found
+        return None
+
+    names = {}
+    for name in operands:
+        op_name = resolve(name)
+        if op_name is not None:
+            names[name] = op_name
+            names[re.sub(r"[.\-]", "_", name)] = op_name
     return names
 
 
@@ -169,6 +200,7 @@ def is_transfer(name: str) -> bool:
 def summarize(kernels, names: dict[str, str], steps: int) -> dict:
     """Kernels and kernel time per physics step, by stage."""
     count, time_ns = collections.Counter(), collections.Counter()
+    outside, outside_ns = 0, 0.0
     transfers, transfer_ns, unmatched = 0, 0.0, collections.Counter()
     for name, duration_ns in kernels:
         if is_transfer(name):
@@ -178,9 +210,13 @@ def summarize(kernels, names: dict[str, str], steps: int) -> dict:
         op_name = names.get(name) or names.get(re.sub(r"[.\-]", "_", name))
         if op_name is None:  # e.g. a cuBLAS kernel: its own name, not the instruction's
             unmatched[name] += 1
-            stage = OTHER
+            stage = UNATTRIBUTED
         else:
             stage = stage_of(op_name)
+        if stage == OUTSIDE:
+            outside += 1
+            outside_ns += duration_ns
+            continue
         count[stage] += 1
         time_ns[stage] += duration_ns
     total_ns = sum(time_ns.values())
@@ -192,6 +228,8 @@ def summarize(kernels, names: dict[str, str], steps: int) -> dict:
     return {
         "kernels_per_step": sum(count.values()) / steps,
         "kernel_us_per_step": total_ns / steps / 1e3,
+        "kernels_outside_step_loop": outside,
+        "kernel_us_outside_step_loop": outside_ns / 1e3,
         "transfers_per_step": transfers / steps,
         "transfer_us_per_step": transfer_ns / steps / 1e3,
         "stages": stages,
@@ -271,6 +309,8 @@ def main(argv=None) -> dict:
     print(f"kernels per physics step: {summary['kernels_per_step']:.1f}, kernel time "
           f"{summary['kernel_us_per_step']:.1f} us; host/device transfers "
           f"{summary['transfers_per_step']:.2f} ({summary['transfer_us_per_step']:.1f} us)")
+    print(f"outside the step loop (episode start, chunk loop): {summary['kernels_outside_step_loop']}"
+          f" kernels, {summary['kernel_us_outside_step_loop']:.0f} us in all")
     print(f"{'stage':28s} {'kernels/step':>12s} {'us/step':>9s} {'share':>6s}")
     for stage, row in summary["stages"].items():
         print(f"{stage:28s} {row['kernels_per_step']:12.1f} {row['kernel_us_per_step']:9.1f} "
