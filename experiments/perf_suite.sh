@@ -39,7 +39,7 @@
 # islands   until $STOP_AT, three runs at once for the time to the first walker: --pop 100,
 #           --seeds 8 and --islands 8, packed into pop100.tgz, seeds8.tgz, islands8.tgz.
 # profile   experiments/profile_step.py at population 100 and 16384: kernels per physics step
-#           and kernel time by stage (profile_100.json, profile_16384.json);
+#           and kernel time by stage (profile_100.json with its trace, profile_16384.json);
 # native    the benchmark at population 100 and 1000 with the C engine on all host cores (the
 #           speed goal's baseline);
 # huge      the benchmark at 16384 and 32768 robots (no C engine: its rate is flat in the
@@ -199,11 +199,12 @@ for part in "$@"; do
       wait
       ;;
     profile)
-      for size in 100 16384; do
-        echo "== profile: population $size"
-        timeout 300 $py experiments/profile_step.py --pop $size --episode-s 0.2 \
-          --json "$out/profile_$size.json" --trace-dir "$out/trace_$size"
-      done
+      echo "== profile: population 100"
+      timeout 300 $py experiments/profile_step.py --pop 100 --episode-s 0.2 \
+        --json "$out/profile_100.json" --trace-dir "$out/trace_100"
+      echo "== profile: population 16384"
+      timeout 300 $py experiments/profile_step.py --pop 16384 --episode-s 0.2 \
+        --json "$out/profile_16384.json"
       ;;
     native) bench native --sizes 100,1000 ;;
     huge) bench huge --sizes 16384,32768 --no-native ;;
