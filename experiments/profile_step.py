@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import dataclasses
 import functools
 import glob
@@ -83,18 +84,24 @@ _OP_NAME = re.compile(r'op_name="([^"]*)"')
 _OPERAND = re.compile(r"%([\w.\-]+)")
 
 
-def label_mjx_stages() -> None:
-    """Wrap the MJX functions in `LABELLED` in named scopes (metadata only: the computation is
-    unchanged). Call before tracing."""
+@contextlib.contextmanager
+def labelled_mjx_stages():
+    """While open, the MJX functions in `LABELLED` run in named scopes of their own (metadata
+    only: the computation is unchanged). Trace inside it; on exit MJX is as it was."""
     import importlib
 
+    saved = []
     for module_name, functions in LABELLED.items():
         module = importlib.import_module(f"mujoco.mjx._src.{module_name}")
         for name in functions:
             function = getattr(module, name)
-            if getattr(function, "_pinojax_labelled", False):
-                continue
+            saved.append((module, name, function))
             setattr(module, name, _scoped(name, function))
+    try:
+        yield
+    finally:
+        for module, name, function in reversed(saved):
+            setattr(module, name, function)
 
 
 def _scoped(name, function):
@@ -103,7 +110,6 @@ def _scoped(name, function):
         with jax.named_scope(name):
             return function(*args, **kwargs)
 
-    scoped._pinojax_labelled = True
     return scoped
 
 
@@ -253,7 +259,6 @@ def main(argv=None) -> dict:
     if args.episode_s <= 0:
         parser.error(f"--episode-s must be positive, got {args.episode_s}")
 
-    label_mjx_stages()
     sim = dataclasses.replace(benchmark.BENCHMARK_SIM, episode_s=args.episode_s,
                               chunk_s=min(benchmark.BENCHMARK_SIM.chunk_s, args.episode_s))
     setup = benchmark.make_setup(sim)
@@ -266,7 +271,8 @@ def main(argv=None) -> dict:
 
     evaluate = jax.jit(benchmark.make_evaluate(setup, sim, in_axes))
     start = time.perf_counter()
-    compiled = evaluate.lower(models, params, initial).compile()
+    with labelled_mjx_stages():
+        compiled = evaluate.lower(models, params, initial).compile()
     compile_s = time.perf_counter() - start
     names = instruction_names(compiled.as_text())
     steps = sim.control_steps * sim.control_every
@@ -322,4 +328,8 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
+    # The profile maps kernels to the name stacks of the program it compiles: a program loaded
+    # from the persistent cache would carry the names of whoever compiled it (the cache key
+    # ignores names), so it compiles afresh.
+    jax.config.update("jax_enable_compilation_cache", False)
     main()
