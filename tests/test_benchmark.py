@@ -99,3 +99,22 @@ def test_profile_counts_the_kernels_of_a_step(profile_step, tmp_path, capsys):
     assert result["kernels_outside_step_loop"] > 0
     assert sum(row["share_of_kernel_time"] for row in stages.values()) == pytest.approx(1.0)
     assert "kernels per physics step" in capsys.readouterr().out
+
+
+def test_first_walker_sums_generation_times_up_to_the_first_walker(tmp_path, capsys):
+    first_walker = load_experiment("first_walker")
+    rows = ["generation,seed,wall_s,gait/walkers,fitness/best,gait/walker_distance_best_m"]
+    for generation, walkers in enumerate([(0, 0), (0, 0), (0, 3), (1, 4)]):
+        for seed, count in enumerate(walkers):
+            rows.append(f"{generation},{seed},{1.5 + generation},{count},0.{generation},0.2")
+    (tmp_path / "history.csv").write_text("\n".join(rows) + "\n")
+    log = tmp_path / "run.log"
+    log.write_text("compiled the generation step in 30.5 s (tracing 7.0 s, XLA 23.5 s)\n")
+    result = first_walker.main([f"{tmp_path}={log}"])[str(tmp_path)]
+    first = result["first_walker"]
+    assert first["generation"] == 2 and first["seeds_with_walkers"] == 1
+    assert first["generation_wall_s"] == pytest.approx(1.5 + 2.5 + 3.5)
+    assert first["from_start_s"] == pytest.approx(30.5 + 7.5)
+    assert result["walkers_last"] == 5 and result["seeds"] == 2
+    assert "generation 2" in capsys.readouterr().out
+    del sys.modules[first_walker.__name__]
