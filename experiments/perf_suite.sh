@@ -197,6 +197,8 @@ for part in "$@"; do
       together_run seeds8 --no-render --pop 100 --seeds 8 &
       together_run islands8 --no-render --pop 100 --islands 8 &
       wait
+      $py experiments/first_walker.py /tmp/pop100_run="$out/pop100.log" \
+        /tmp/seeds8_run="$out/seeds8.log" /tmp/islands8_run="$out/islands8.log"
       ;;
     profile)
       echo "== profile: population 100"
