@@ -16,27 +16,27 @@ from __future__ import annotations
 import argparse
 import csv
 import gzip
-import io
 import json
 import os
 import re
 import sys
 
+from pinojax.io import results
+
 _COMPILED = re.compile(r"compiled the generation step .*?in ([0-9.]+) s")
 
 
 def read_history(path: str) -> list[dict]:
-    """Rows of a history.csv (or .csv.gz, or the one in a run folder) as dicts of strings."""
+    """Rows of a run folder's history.csv, or of a history file (.csv or .csv.gz, as the
+    committed results keep them), values as floats."""
     if os.path.isdir(path):
-        for name in ("history.csv", "history.csv.gz"):
-            if os.path.exists(os.path.join(path, name)):
-                path = os.path.join(path, name)
-                break
-        else:
+        rows = results.read_history(path)
+        if not rows:
             raise FileNotFoundError(f"{path}: no history.csv in this folder")
+        return rows
     opener = gzip.open if path.endswith(".gz") else open
-    with opener(path, "rt") as f:
-        return list(csv.DictReader(io.StringIO(f.read())))
+    with opener(path, "rt", newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
 def compile_seconds(log_path: str) -> float | None:
@@ -55,21 +55,20 @@ def first_walker(rows: list[dict]) -> dict:
     elapsed, found = 0.0, None
     for generation in sorted(generations):
         group = generations[generation]
-        elapsed += float(group[0]["wall_s"])  # one wall time for all seeds of a generation
-        walkers = sum(float(row.get("gait/walkers", 0) or 0) for row in group)
+        elapsed += group[0]["wall_s"]  # one wall time for all seeds of a generation
+        walkers = sum(row.get("gait/walkers", 0.0) for row in group)
         if found is None and walkers > 0:
             found = {"generation": generation, "generation_wall_s": elapsed,
                      "walkers": walkers,
-                     "seeds_with_walkers": sum(float(r.get("gait/walkers", 0) or 0) > 0
-                                               for r in group)}
+                     "seeds_with_walkers": sum(r.get("gait/walkers", 0.0) > 0 for r in group)}
     last = generations[max(generations)]
     return {
         "generations": len(generations), "seeds": len(last), "wall_s": elapsed,
         "first_walker": found,
-        "best_fitness_last": max(float(r["fitness/best"]) for r in last),
-        "walker_distance_best_m_last": max(
-            float(r.get("gait/walker_distance_best_m", 0) or 0) for r in last),
-        "walkers_last": sum(float(r.get("gait/walkers", 0) or 0) for r in last),
+        "best_fitness_last": max(r["fitness/best"] for r in last),
+        "walker_distance_best_m_last": max(r.get("gait/walker_distance_best_m", 0.0)
+                                           for r in last),
+        "walkers_last": sum(r.get("gait/walkers", 0.0) for r in last),
     }
 
 

@@ -34,6 +34,7 @@ import dataclasses
 import functools
 import glob
 import gzip
+import importlib
 import json
 import os
 import re
@@ -64,7 +65,6 @@ MJX_STAGES = (
     ("solver", ("/solve/",)),
     ("collision", ("/collision/",)),
     ("constraint rows", ("/make_constraint/",)),
-    ("sensors", ("/sensor_",)),
     ("integrator", ("/euler/",)),
     ("kinematics", ("/kinematics/", "/com_pos/")),
     ("mass matrix", ("/crb/", "/factor_m/")),
@@ -88,8 +88,6 @@ _OPERAND = re.compile(r"%([\w.\-]+)")
 def labelled_mjx_stages():
     """While open, the MJX functions in `LABELLED` run in named scopes of their own (metadata
     only: the computation is unchanged). Trace inside it; on exit MJX is as it was."""
-    import importlib
-
     saved = []
     for module_name, functions in LABELLED.items():
         module = importlib.import_module(f"mujoco.mjx._src.{module_name}")
