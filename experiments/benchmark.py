@@ -92,6 +92,9 @@ class Benchmark:
     native_controls: Literal["random", "zero"] = "random"
     """Open-loop torques of native MuJoCo: uniform random within the torque limit, redrawn
     every step, or zero."""
+    sensor_stage: bool = False
+    """Also run MuJoCo's sensor stage in every MJX step, as pinojax did before it computed
+    the soles' touch forces from the contact forces: what skipping that stage saves."""
     json: Optional[str] = None
     """Write every number, the device, versions and config to this path."""
 
@@ -109,6 +112,7 @@ class BenchmarkConfig:
     native_threads: int
     native_controls: str
     json_path: str | None
+    sensor_stage: bool = False
 
     @property
     def physics_steps(self) -> int:
@@ -157,7 +161,8 @@ def parse_args(argv=None) -> BenchmarkConfig:
     return BenchmarkConfig(
         sizes=sizes, sim=sim, repeats=args.repeats, seed=args.seed, devices=args.devices,
         native=not args.no_native, native_threads=args.native_threads,
-        native_controls=args.native_controls, json_path=args.json)
+        native_controls=args.native_controls, json_path=args.json,
+        sensor_stage=args.sensor_stage)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -231,10 +236,14 @@ class Setup:
     spec: biped10.Biped10Spec
 
 
-def make_setup(sim: SimConfig) -> Setup:
+def make_setup(sim: SimConfig, sensor_stage: bool = False) -> Setup:
     mj_model = BIPED10.compile()
     layout = Layout.from_model(BIPED10, mj_model)
-    return Setup(mj_model=mj_model, model=rollout.configure(mj_model, sim), layout=layout,
+    model = rollout.configure(mj_model, sim)
+    if sensor_stage:
+        model = model.tree_replace(
+            {"opt.disableflags": model.opt.disableflags & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)})
+    return Setup(mj_model=mj_model, model=model, layout=layout,
                  index=BIPED10.morphology_index(mj_model),
                  controller=cpg_walker.make(layout.joint_low, layout.joint_high),
                  spec=BIPED10.spec)
@@ -474,7 +483,8 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
         f"rollout.simulate_population "
         f"(CPG controller, PD, metrics), "
         f"{'falls/stalls disabled' if sim.fall_clearance_m < 0 else 'falls and stalls on'}, "
-        f"compaction {sim.compaction or 'off'}; compile = lower+compile.",
+        f"compaction {sim.compaction or 'off'}, MuJoCo's sensor stage "
+        f"{'on' if config.sensor_stage else 'off'}; compile = lower+compile.",
         f"physics: {sim.integrator}, dt {sim.timestep_s:g} s, solver {sim.solver_iterations} "
         f"iterations / {sim.line_search_iterations} line search.",
     ]
@@ -495,7 +505,7 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
 def run(config: BenchmarkConfig, print_fn=print) -> dict:
     """Benchmark every size; prints the table row by row and returns all numbers."""
     device = describe_device()
-    setup = make_setup(config.sim)
+    setup = make_setup(config.sim, config.sensor_stage)
     mesh = None
     if config.devices is not None:
         mesh = Mesh(np.array(jax.devices()[:config.devices]), ("pop",))

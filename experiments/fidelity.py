@@ -2,7 +2,8 @@
 
 A fast setting (fewer solver iterations, a longer timestep) is only worth its speed if the
 robots it evolves walk as far in a converged simulation. This script takes a run folder, the
-population of its latest checkpoint (the evolved children, elites included), and keeps the
+population of its latest checkpoint (the evolved children, elites included; a run's results
+without checkpoints, as committed, give their population.json), and keeps the
 `--top` robots that walk farthest under the run's own setting. It then simulates those robots
 
 - in MJX (float32, as runs use it) under every candidate setting of `--candidates` (the whole
@@ -40,7 +41,8 @@ import tyro
 
 from pinojax import cli, replay, runner, show
 from pinojax.config import RunConfig, SimConfig
-from pinojax.io.checkpoint import Checkpointer
+from pinojax.io import results
+from pinojax.io.checkpoint import CHECKPOINTS_FOLDER, Checkpointer
 from pinojax.problems import coevolution
 
 TOLERANCE = 0.05  # relative distance error a fast setting may make
@@ -78,10 +80,13 @@ def label(sim: SimConfig) -> str:
             f"{sim.line_search_iterations} it")
 
 
-def latest_population(run_dir: Path, config: RunConfig) -> tuple[int, np.ndarray]:
+def latest_population(run_dir: Path, config: RunConfig) -> tuple[int | None, np.ndarray]:
     """(generation, genes (P, G)) of the first seed's population in the run's latest good
-    checkpoint."""
+    checkpoint; in a folder without checkpoints (a run's results as committed), its
+    population.json (the last population of the best seed; generation None)."""
     problem = coevolution.make(config)
+    if not (run_dir / CHECKPOINTS_FOLDER).is_dir() and (run_dir / results.POPULATION).is_file():
+        return None, results.read_population(run_dir / results.POPULATION, problem.genome)
     metadata = config.fingerprint(problem.fingerprint())
     template = runner.initial_state(config, problem)
     with Checkpointer(run_dir, metadata) as checkpointer:
@@ -136,7 +141,7 @@ class Fidelity:
     native reference."""
 
     run: tyro.conf.Positional[Path]
-    """A run folder with checkpoints."""
+    """A run folder with checkpoints, or a run's results without them (its population.json)."""
     top: int = 32
     """Robots compared: those that walk farthest under the run's setting."""
     candidates: tuple[str, ...] = DEFAULT_CANDIDATES
@@ -180,7 +185,8 @@ def main(argv=None) -> dict:
     reference_sim = dataclasses.replace(
         base, integrator="rk4", timestep_s=0.0002, control_every=5,
         solver_iterations=args.ref_iterations, line_search_iterations=args.ref_ls_iterations)
-    print(f"{run_dir}: generation {generation}, top {len(genes)} of {len(population)} robots "
+    when = f"generation {generation}" if generation is not None else "population.json"
+    print(f"{run_dir}: {when}, top {len(genes)} of {len(population)} robots "
           f"by distance under {label(base)} (best {own['distance_m'][order[0]]:.3f} m)")
     reference = native_distances(genes, reference_sim, args.ref_tolerance)
     print(f"reference: native rk4 0.2 ms, control 1 ms, {args.ref_iterations}/"

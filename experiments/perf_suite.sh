@@ -45,7 +45,9 @@
 # huge      the benchmark at 16384 and 32768 robots (no C engine: its rate is flat in the
 #           population, `native` measures it);
 # flags     the benchmark at population 100 under XLA flags that might cut per-step latency:
-#           while loops captured in CUDA graphs, and XLA's automatic loop unrolling;
+#           while loops captured in CUDA graphs, and XLA's automatic loop unrolling; then with
+#           MuJoCo's sensor stage back on (--sensor-stage: what computing the touch forces from
+#           the contact forces saves);
 # cache     compile time of the pop-100 generation step with a persistent compilation cache,
 #           cold and then warm (two processes);
 # firstwalker  `coevolve --pop 100 --seeds 32` until $STOP_AT, packed into seeds32w.tgz (its
@@ -215,6 +217,7 @@ for part in "$@"; do
         bench cmdbuf_while --sizes 100 --no-native
       XLA_FLAGS=--xla_gpu_enable_while_loop_unrolling=WHILE_LOOP_UNROLLING_AUTO_UNROLL \
         bench unroll_auto --sizes 100 --no-native
+      bench sensor_stage --sizes 100 --no-native --sensor-stage
       ;;
     cache)
       rm -rf /tmp/xla_cold

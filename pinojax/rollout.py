@@ -24,6 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import mujoco
+from mujoco.mjx._src import support as mjx_support
 from pinojax._mjx import mjx
 
 from pinojax import gait
@@ -134,8 +135,14 @@ def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
 
 def configure(mj_model: mujoco.MjModel, sim: SimConfig) -> mjx.Model:
     """The MJX model of `mj_model` under the settings of `sim`, on this process's first device
-    (MJX's default, `jax.devices()[0]`, belongs to process 0 in a multi-process run)."""
-    return mjx.put_model(with_options(mj_model, sim), device=jax.local_devices()[0])
+    (MJX's default, `jax.devices()[0]`, belongs to process 0 in a multi-process run).
+
+    MuJoCo's sensor stage is switched off: the only sensors are the soles' touch sensors, and
+    `foot_forces_n` computes their values from the step's contact forces when the controller
+    asks, without the sensor stage's ray tests (about a tenth of a step on the CPU)."""
+    mj_model = with_options(mj_model, sim)
+    mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    return mjx.put_model(mj_model, device=jax.local_devices()[0])
 
 
 def robot_bytes(model: mjx.Model) -> int:
@@ -182,6 +189,25 @@ def trunk_pitch_roll(xmat):
             jnp.arctan2(-z_axis[..., 1], z_axis[..., 2]))
 
 
+def foot_forces_n(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array:
+    """Normal contact force on each foot's spheres (2,) [N] after a step.
+
+    This is what the touch sensor under each sole reads (its zone covers every sphere of the
+    foot), computed from the constraint forces as MJX's sensor stage computes it: the normal
+    force of every active contact, summed over the contacts of the foot's geoms."""
+    contact = data._impl.contact
+    forces, ids = zip(*(mjx_support.contact_force_dim(model, data, dim)
+                        for dim in sorted(set(np.asarray(contact.dim).tolist()))))
+    ids = np.concatenate(ids)
+    normal = jnp.concatenate([f[:, 0] for f in forces])
+    foot_of_geom = np.full(model.ngeom, -1)
+    for k, geoms in enumerate(layout.foot_geoms):
+        foot_of_geom[geoms] = k
+    foot = jnp.asarray(foot_of_geom)[contact.geom[ids]]                  # (contacts, 2)
+    on_foot = jnp.stack([jnp.any(foot == k, axis=-1) for k in range(len(layout.foot_geoms))])
+    return jnp.dot(on_foot, normal)
+
+
 def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
     """What the controller sees in `data`."""
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
@@ -189,7 +215,7 @@ def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
     return Observation(
         joint_angles_rad=data.qpos[layout.joint_qpos],
         joint_velocities_rad_s=data.qvel[layout.joint_dof],
-        foot_force_per_weight=data.sensordata[layout.foot_sensor_adr] / weight,
+        foot_force_per_weight=foot_forces_n(model, data, layout) / weight,
         trunk_pitch_rad=pitch, trunk_roll_rad=roll,
         time_s=data.time)
 
