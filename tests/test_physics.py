@@ -2,6 +2,7 @@
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 import pytest
 
@@ -32,6 +33,24 @@ def test_standing_matches_native_for_one_second(biped, nominal_mjx, trajectory_f
     assert np.max(np.abs(ours - native)) <= 1e-6
     assert alive.all()
     assert abs(ours[-1, 2] - ours[0, 2]) < 0.01  # still upright: the pelvis did not drop
+
+
+def test_foot_forces_are_what_the_touch_sensors_read(biped, nominal_mjx, trajectory_fn):
+    """The rollout computes the soles' forces from the contact forces (MJX's sensor stage off);
+    the C engine's touch sensors read the same along a fall."""
+    assert nominal_mjx.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+    joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]
+    edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
+    initial = rollout.InitialState(jnp.asarray(joints, float), jnp.asarray([1.0, 0.2]))
+    params = controller_params(1.2, 1.0, 0.2, 0.5)
+    record, _ = trajectory_fn(edited, params, initial)
+    native = replay.native_trajectory(
+        BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
+        joints, [1.0, 0.2], steps=500, **biped["pd"])
+    ours = np.asarray(record["foot_force_per_weight"])[:500]
+    theirs = np.asarray(native["foot_force_per_weight"])
+    assert np.max(np.abs(ours - theirs)) <= 1e-5  # of forces up to 3 weights: as qpos's 1e-6
+    assert (ours > 0.1).any(axis=0).all() and (ours == 0).any()  # both feet load, some lift
 
 
 def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_fn):
