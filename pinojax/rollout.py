@@ -194,7 +194,8 @@ def foot_forces_n(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array
 
     This is what the touch sensor under each sole reads (its zone covers every sphere of the
     foot), computed from the constraint forces as MJX's sensor stage computes it: the normal
-    force of every active contact, summed over the contacts of the foot's geoms."""
+    force of every active contact, summed over the contacts of the foot's geoms. It reads MJX's
+    internals (`Data._impl.contact`, `support.contact_force_dim`) as its sensor stage does."""
     contact = data._impl.contact
     forces, ids = zip(*(mjx_support.contact_force_dim(model, data, dim)
                         for dim in sorted(set(np.asarray(contact.dim).tolist()))))
