@@ -3,6 +3,7 @@
 import csv
 import dataclasses
 import json
+import shutil
 
 import mujoco
 import numpy as np
@@ -172,6 +173,21 @@ def test_fidelity_compares_a_runs_robots_with_the_reference(full_run, tmp_path, 
     with pytest.raises(SystemExit) as exit_info:
         fidelity.main([str(full_run), "--top", "0"])
     assert exit_info.value.code == 2 and "--top must be at least 1" in capsys.readouterr().err
+
+
+def test_fidelity_reads_the_population_of_results_without_checkpoints(full_run, tmp_path):
+    """Committed results carry config.json and population.json but no checkpoints."""
+    fidelity = load_experiment("fidelity")
+    folder = tmp_path / "results"
+    folder.mkdir()
+    for name in ("config.json", "population.json"):
+        shutil.copy(full_run / name, folder / name)
+    config = runner.load_config(folder)
+    generation, genes = fidelity.latest_population(folder, config)
+    saved = json.loads((full_run / "population.json").read_text())["genes"]
+    assert generation is None and np.array_equal(genes, np.asarray(saved))
+    generation, _ = fidelity.latest_population(full_run, config)  # checkpoints come first
+    assert generation == TINY.generations
 
 
 def test_one_float32_generation_step_in_process(full_run):
