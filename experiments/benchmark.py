@@ -93,8 +93,8 @@ class Benchmark:
     """Open-loop torques of native MuJoCo: uniform random within the torque limit, redrawn
     every step, or zero."""
     sensor_stage: bool = False
-    """Also run MuJoCo's sensor stage in every MJX step, as pinojax did before it computed
-    the soles' touch forces from the contact forces: what skipping that stage saves."""
+    """Also run MuJoCo's sensor stage in every MJX step (the rollout skips it and computes the
+    soles' touch forces from the contact forces): what skipping it saves."""
     json: Optional[str] = None
     """Write every number, the device, versions and config to this path."""
 
@@ -241,8 +241,8 @@ def make_setup(sim: SimConfig, sensor_stage: bool = False) -> Setup:
     layout = Layout.from_model(BIPED10, mj_model)
     model = rollout.configure(mj_model, sim)
     if sensor_stage:
-        model = model.tree_replace(
-            {"opt.disableflags": model.opt.disableflags & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)})
+        flags = model.opt.disableflags & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        model = model.tree_replace({"opt.disableflags": flags})
     return Setup(mj_model=mj_model, model=model, layout=layout,
                  index=BIPED10.morphology_index(mj_model),
                  controller=cpg_walker.make(layout.joint_low, layout.joint_high),
