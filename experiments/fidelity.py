@@ -75,6 +75,14 @@ def parse_candidate(text: str, base: SimConfig) -> SimConfig:
         raise ValueError(f"candidate {text!r}: {error}") from None
 
 
+def reference_setting(base: SimConfig, iterations: int = 100,
+                      ls_iterations: int = 50) -> SimConfig:
+    """The reference on top of `base`: RK4 at 0.2 ms, the controller at 1 ms, and
+    `iterations` Newton / `ls_iterations` line-search iterations."""
+    return dataclasses.replace(base, integrator="rk4", timestep_s=0.0002, control_every=5,
+                               solver_iterations=iterations, line_search_iterations=ls_iterations)
+
+
 def label(sim: SimConfig) -> str:
     return (f"{sim.integrator} {sim.timestep_s * 1e3:g} ms, {sim.solver_iterations}/"
             f"{sim.line_search_iterations} it")
@@ -182,9 +190,7 @@ def main(argv=None) -> dict:
     own = mjx_distances(population, base)
     order = np.argsort(-own["distance_m"])[:args.top]
     genes = population[order]
-    reference_sim = dataclasses.replace(
-        base, integrator="rk4", timestep_s=0.0002, control_every=5,
-        solver_iterations=args.ref_iterations, line_search_iterations=args.ref_ls_iterations)
+    reference_sim = reference_setting(base, args.ref_iterations, args.ref_ls_iterations)
     when = f"generation {generation}" if generation is not None else "population.json"
     print(f"{run_dir}: {when}, top {len(genes)} of {len(population)} robots "
           f"by distance under {label(base)} (best {own['distance_m'][order[0]]:.3f} m)")

@@ -15,15 +15,22 @@ from pinojax.robots import BIPED10, biped10
 LENGTHS = biped10.lengths_from_leg(0.12, 0.09)  # not the nominal robot: the edit is exercised
 
 
-def compare_with_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):
+def records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):
+    """The recorded episodes (first `steps` control steps) of the edited biped in MJX and in
+    the C engine, from the same start under the same controller."""
     edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
     initial = rollout.InitialState(jnp.asarray(joints, float), jnp.asarray(velocity, float))
     record, _ = trajectory_fn(edited, params, initial)
     native = replay.native_trajectory(
         BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
         joints, velocity, steps=steps, **biped["pd"])
-    mjx_qpos = np.asarray(record["qpos"])[:steps]
-    return mjx_qpos, native["qpos"], np.asarray(record["alive"])[:steps]
+    return {k: np.asarray(v)[:steps] for k, v in record.items()}, native
+
+
+def compare_with_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):
+    ours, native = records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints,
+                                          velocity, steps)
+    return ours["qpos"], native["qpos"], ours["alive"]
 
 
 def test_standing_matches_native_for_one_second(biped, nominal_mjx, trajectory_fn):
@@ -40,14 +47,10 @@ def test_foot_forces_are_what_the_touch_sensors_read(biped, nominal_mjx, traject
     the C engine's touch sensors read the same along a fall."""
     assert nominal_mjx.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
     joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]
-    edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
-    initial = rollout.InitialState(jnp.asarray(joints, float), jnp.asarray([1.0, 0.2]))
-    params = controller_params(1.2, 1.0, 0.2, 0.5)
-    record, _ = trajectory_fn(edited, params, initial)
-    native = replay.native_trajectory(
-        BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
-        joints, [1.0, 0.2], steps=500, **biped["pd"])
-    ours = np.asarray(record["foot_force_per_weight"])[:500]
+    record, native = records_mjx_and_native(
+        biped, nominal_mjx, trajectory_fn, controller_params(1.2, 1.0, 0.2, 0.5), joints,
+        [1.0, 0.2], steps=500)
+    ours = record["foot_force_per_weight"]
     theirs = np.asarray(native["foot_force_per_weight"])
     assert np.max(np.abs(ours - theirs)) <= 1e-5  # of forces up to 3 weights: as qpos's 1e-6
     assert (ours > 0.1).any(axis=0).all() and (ours == 0).any()  # both feet load, some lift

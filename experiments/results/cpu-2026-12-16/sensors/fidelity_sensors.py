@@ -52,9 +52,7 @@ if args.reference:
     sys.path.insert(0, str(HERE.parents[2]))
     import fidelity
     top = np.argsort(result["distance_m"])[::-1][:args.reference]
-    reference_sim = fidelity.parse_candidate(
-        "integrator=rk4,timestep_s=0.0002,control_every=5,solver_iterations=100,"
-        "line_search_iterations=50", sim)
+    reference_sim = fidelity.reference_setting(sim)
     ref = fidelity.native_distances(genes[top], reference_sim, 1e-10)
     for name, run in (("new", result), ("old", old if args.compare else None)):
         if run is None:
