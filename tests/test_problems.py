@@ -192,3 +192,13 @@ def test_every_simulation_setting_reaches_config_json_and_robot_xml(tmp_path):
     model = mujoco.MjModel.from_xml_string(mjcf.with_settings(BIPED10.mjcf(None, BIPED10.spec),
                                                               Extended()))
     assert float(model.numeric("pinojax/sim/new_setting_m").data[0]) == 0.25
+
+
+def test_a_robot_whose_body_changed_has_another_fingerprint():
+    """A checkpoint of a robot whose parameter table changed under the same name is foreign."""
+    stronger = dataclasses.replace(
+        BIPED10, spec=dataclasses.replace(BIPED10.spec, torque_limit_nm=5.0))
+    assert stronger.name == BIPED10.name
+    assert stronger.digest() != BIPED10.digest()
+    problem = problems.make(RunConfig())
+    assert problem.fingerprint()["robot_mjcf_sha256"] == BIPED10.digest()

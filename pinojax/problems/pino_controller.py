@@ -220,7 +220,7 @@ class PinoControllerProblem:
 
     def fingerprint(self) -> dict:
         return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
-                "sim": self.sim.fingerprint()}
+                "robot_mjcf_sha256": self.robot.digest(), "sim": self.sim.fingerprint()}
 
     # -- the run folder --------------------------------------------------------------------------
 

@@ -8,6 +8,7 @@ morphology edit (which fields its lengths move); `pinojax.morphology` applies an
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from typing import Any, Callable
 
 import mujoco
@@ -46,6 +47,11 @@ class Robot:
     def compile(self, lengths=None, **mjcf_options) -> mujoco.MjModel:
         """Native model of this robot with the given lengths [m] (nominal if None)."""
         return mujoco.MjModel.from_xml_string(self.mjcf(lengths, self.spec, **mjcf_options))
+
+    def digest(self) -> str:
+        """SHA-256 (hex) of the nominal MJCF: it changes with the robot's parameter table or
+        its generator, so a checkpoint of another body under the same name is refused."""
+        return hashlib.sha256(self.mjcf(None, self.spec).encode()).hexdigest()
 
 
 BIPED10 = Robot(
