@@ -1,0 +1,15 @@
+cd /work/main
+for s in 0 1; do
+  rm -rf /tmp/tfw/pop100_s$s /tmp/tfw/cache_s$s; mkdir -p /tmp/tfw
+  start=$(date +%s.%N)
+  JAX_COMPILATION_CACHE_DIR=/tmp/tfw/cache_s$s .venv/bin/python experiments/coevolve.py --pop 100 --seed $s --generations 40 \
+    --out /tmp/tfw/pop100_s$s --no-render --no-progress > /tmp/tfw/pop100_s$s.log 2>&1
+  end=$(date +%s.%N)
+  echo "seed $s: command wall $(echo "$end - $start" | bc) s" >> /tmp/tfw/walls.txt
+done
+cd /work/main
+while pgrep -f tfw.sh > /dev/null; do sleep 10; done
+for s in 0 1; do
+  JAX_COMPILATION_CACHE_DIR=/tmp/tfw/cache_s$s .venv/bin/python experiments/coevolve.py --resume /tmp/tfw/pop100_s$s --generations 100 \
+    --no-render --no-progress > /tmp/tfw/pop100_s${s}_resume.log 2>&1
+done
