@@ -49,8 +49,9 @@ class Robot:
         return mujoco.MjModel.from_xml_string(self.mjcf(lengths, self.spec, **mjcf_options))
 
     def digest(self) -> str:
-        """SHA-256 (hex) of the nominal MJCF: it changes with the robot's parameter table or
-        its generator, so a checkpoint of another body under the same name is refused."""
+        """SHA-256 (hex) of the nominal MJCF, which the parameter table and the MJCF generator
+        make: a run's checkpoints carry it, so one of another body under the same name is
+        refused on resume. (A change of the morphology edit alone is not seen.)"""
         return hashlib.sha256(self.mjcf(None, self.spec).encode()).hexdigest()
 
 
