@@ -221,8 +221,8 @@ class CoevolutionProblem:
         return (0.0,) * len(self.objectives)
 
     def fingerprint(self) -> dict:
-        return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
-                "robot_mjcf_sha256": self.robot.digest(), "sim": self.sim.fingerprint()}
+        return {"genome": self.genome.fingerprint(), **self.robot.fingerprint(),
+                "sim": self.sim.fingerprint()}
 
     # -- the run folder --------------------------------------------------------------------------
 

@@ -219,8 +219,8 @@ class PinoControllerProblem:
         return int(2 * count * rollout.robot_bytes(self.model))
 
     def fingerprint(self) -> dict:
-        return {"genome": self.genome.fingerprint(), "robot": self.robot.name,
-                "robot_mjcf_sha256": self.robot.digest(), "sim": self.sim.fingerprint()}
+        return {"genome": self.genome.fingerprint(), **self.robot.fingerprint(),
+                "sim": self.sim.fingerprint()}
 
     # -- the run folder --------------------------------------------------------------------------
 

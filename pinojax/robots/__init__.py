@@ -54,6 +54,10 @@ class Robot:
         refused on resume. (A change of the morphology edit alone is not seen.)"""
         return hashlib.sha256(self.mjcf(None, self.spec).encode()).hexdigest()
 
+    def fingerprint(self) -> dict:
+        """What identifies this robot in a problem's fingerprint: its name and `digest`."""
+        return {"robot": self.name, "robot_mjcf_sha256": self.digest()}
+
 
 BIPED10 = Robot(
     name="biped10",
