@@ -13,3 +13,21 @@ for s in 0 1; do
   JAX_COMPILATION_CACHE_DIR=/tmp/tfw/cache_s$s .venv/bin/python experiments/coevolve.py --resume /tmp/tfw/pop100_s$s --generations 100 \
     --no-render --no-progress > /tmp/tfw/pop100_s${s}_resume.log 2>&1
 done
+
+# seeds 2 and 3 (70 generations, then --resume to 100)
+cd /work/main
+for s in 2 3; do
+  rm -rf /tmp/tfw2/pop100_s$s /tmp/tfw2/cache_s$s
+  start=$(date +%s.%N)
+  JAX_COMPILATION_CACHE_DIR=/tmp/tfw2/cache_s$s .venv/bin/python experiments/coevolve.py --pop 100 --seed $s --generations 70 \
+    --out /tmp/tfw2/pop100_s$s --no-render --no-progress > /tmp/tfw2/pop100_s$s.log 2>&1
+  end=$(date +%s.%N)
+  echo "seed $s: command wall $(echo "$end - $start" | bc) s" >> /tmp/tfw2/walls.txt
+done
+for s in 2 3; do
+  start=$(date +%s.%N)
+  JAX_COMPILATION_CACHE_DIR=/tmp/tfw2/cache_s$s .venv/bin/python experiments/coevolve.py --resume /tmp/tfw2/pop100_s$s --generations 100 \
+    --no-render --no-progress > /tmp/tfw2/pop100_s${s}_resume.log 2>&1
+  end=$(date +%s.%N)
+  echo "seed $s resume: command wall $(echo "$end - $start" | bc) s" >> /tmp/tfw2/walls.txt
+done
