@@ -276,6 +276,12 @@ class RunConfig:
     initial_population: str | None = None
     """A population.json (as runs write it) whose genomes form the first generation, repeated
     or cut to the population size; None: uniformly random genomes."""
+    best_candidates: int = 8
+    """Genomes replayed alone at the end of a run to choose best/: the evolution's best and the
+    next best of each seed's best and of the final populations (scored in one more batched
+    evaluation). Each is simulated as best/ records it (alone, unpushed) and best/ is the one
+    that scores highest there; in float32 a genome's score moves with its batch, so the
+    evolution's best may not walk alone. 1: best/ is the evolution's best."""
 
     def __post_init__(self):
         names = (self.objectives,) if isinstance(self.objectives, str) else self.objectives
@@ -287,6 +293,7 @@ class RunConfig:
         check_ranges(self, {
             "generations": (1, 10**9), "seeds": (1, 10**5), "checkpoint_every": (1, 10**9),
             "devices": (1, 10**5), "seed": (0, 2**31 - 1 - self.seeds),
+            "best_candidates": (1, 10**4),
         })
         if self.devices > 1 and self.ga.population_size % self.devices:
             raise ValueError(f"population size {self.ga.population_size} is not divisible by "

@@ -332,16 +332,34 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     if bar is not None:
         bar.close()
     checkpointer.close()
+    screen = final_screen(compiled, state, generation, config, problem)
     if jax.process_count() > 1:  # process 0 writes the results: every process sends its shards
         state = dataclasses.replace(
             state, population=multihost_utils.process_allgather(state.population, tiled=True))
+        if screen is not None:
+            screen = multihost_utils.process_allgather(screen, tiled=True)
     if primary:
-        results.write_results(out_dir, problem, state, history, config)
+        results.write_results(out_dir, problem, state, history, config, screen=screen)
         if render and stopped is None:  # the biped skips its video where OpenGL is missing
             problem.show(out_dir, video=True, log=log)
     if stopped is not None:
         raise stopped
     return out_dir
+
+
+def final_screen(compiled, state, generation: int, config: RunConfig, problem):
+    """Fitness (S, P, K) of the final populations `state.population` (about to be generation
+    `generation`), evaluated together as that generation would be: one more call of the
+    compiled step, whose bred state is dropped. It ranks the candidates for best/
+    (`results.best_candidates`). None when best/ is not chosen by replays, or when that
+    generation would migrate (its fitness rows then belong partly to the migrants)."""
+    if config.best_candidates < 2 or not hasattr(problem, "replay_fitness"):
+        return None
+    migrate = config.ga.migrate_every
+    if migrate and (generation + 1) % migrate == 0:
+        return None
+    screened, _ = compiled(state, config.ga)
+    return screened.fitness
 
 
 def _progress_bar(enabled, start, total):

@@ -4,6 +4,7 @@ import csv
 import dataclasses
 import json
 import shutil
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from conftest import load_experiment
 from pinojax import cli, problems, runner
 from pinojax.config import GAConfig, RunConfig, SimConfig
+from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer
 
 # Four solver iterations: MJX and the C engine then converge to the same step, so the native
@@ -66,13 +68,28 @@ def test_robot_xml_compiles_with_the_decoded_lengths(full_run):
     assert best["decoded"]["thigh_m"][0] == pytest.approx(lengths["thigh"])
 
 
-def test_best_fitness_never_decreases_and_matches_replayed_episode(full_run):
+def test_best_is_the_candidate_that_scores_best_alone(full_run):
     rows = read_history(full_run)
     best = json.loads((full_run / "best" / "genome.json").read_text())
-    assert best["evolution_fitness"]["walk"] == pytest.approx(max(r["fitness/best"] for r in rows))
-    # The stored fitness is that of the recorded episode; unpushed, it equals evolution's.
+    with open(full_run / "best" / "selection.csv", newline="") as f:
+        candidates = list(csv.DictReader(f))
+    assert 1 < len(candidates) <= TINY.best_candidates
+    # The evolution's best comes first, with the best fitness of the history.
+    assert candidates[0]["source"] == "best"
+    assert float(candidates[0]["batch_walk"]) == pytest.approx(
+        max(r["fitness/best"] for r in rows), rel=1e-12)
+    assert len({(c["seed"], c["source"], c["row"]) for c in candidates}) == len(candidates)
+    # best/ is the candidate that scored best alone, and holds that episode's score.
+    replayed = [float(c["replayed_walk"]) for c in candidates]
+    assert [c["chosen"] for c in candidates].count("1") == 1
+    chosen = next(c for c in candidates if c["chosen"] == "1")
+    assert float(chosen["replayed_walk"]) == max(replayed)
     assert best["fitness"] == best["episode"]["fitness"] == best["objectives"]["walk"]
-    assert best["fitness"] == pytest.approx(best["evolution_fitness"]["walk"], rel=1e-9)
+    assert best["fitness"] == pytest.approx(float(chosen["replayed_walk"]), rel=1e-12)
+    assert best["evolution_fitness"]["walk"] == pytest.approx(float(chosen["batch_walk"]))
+    # Unpushed and in float64, a genome scores alone as it did in its batch.
+    np.testing.assert_allclose(replayed, [float(c["batch_walk"]) for c in candidates],
+                               rtol=1e-9)
 
 
 def test_same_seed_same_run(full_run, tmp_path):
@@ -220,3 +237,22 @@ def test_one_float32_generation_step_in_process(full_run):
     # broken step would move it by far more.
     for column in ("fitness/best", "fitness/mean"):
         assert float(metrics[column][0]) == pytest.approx(first[column], rel=0.05), column
+
+
+def test_best_candidates_rank_and_deduplicate():
+    # Two seeds of three genomes; the final population's row 0 is seed 0's best (an elite).
+    genes = np.arange(2 * 3 * 2, dtype=float).reshape(2, 3, 2) / 20
+    state = SimpleNamespace(best_fitness=np.array([[0.3], [0.5]]),
+                            best_genome=np.array([genes[0, 0], [0.9, 0.9]]), population=genes)
+    screen = np.array([[[0.3], [0.1], [np.nan]], [[0.2], [0.6], [0.5]]])
+    chosen = results.best_candidates(state, screen, count=4)
+    # The evolution's best (seed 1) first, then by batched score. Seed 0's best and its elite
+    # copy (final row 0) tie; the pool lists each seed's best first, and the copy is dropped.
+    assert [(c.seed, c.source, c.row) for c in chosen] == [
+        (1, "best", -1), (1, "final", 1), (1, "final", 2), (0, "best", -1)]
+    assert float(chosen[1].fitness[0]) == 0.6
+    assert [c.source for c in results.best_candidates(state, None, count=8)] == ["best", "best"]
+    assert len(results.best_candidates(state, screen, count=1)) == 1
+    # The best replayed score wins; ties and non-finite scores go to the earlier candidate.
+    assert results.choose_best(chosen, [[0.1], [0.4], [0.4], [np.inf]]) == 1
+    assert results.choose_best(chosen, [[np.nan], [-np.inf], [np.nan], [-np.inf]]) == 0

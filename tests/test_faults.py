@@ -89,6 +89,7 @@ CASES = [
     (["--seeds", "0"], "seeds must be a number in [1, 100000], got 0"),
     (["--generations", "0"], "generations must be a number in [1, 1000000000], got 0"),
     (["--checkpoint-every", "0"], "checkpoint_every must be a number in [1, 1000000000]"),
+    (["--best-candidates", "0"], "best_candidates must be a number in [1, 10000], got 0"),
     (["--devices", "0"], "devices must be a number in [1, 100000], got 0"),
     (["--devices", "3"], "population size 100 is not divisible by 3 devices"),
     (["--devices", "4"], "4 devices asked for, but only 1 cpu device(s) are visible"),

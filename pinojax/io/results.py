@@ -4,12 +4,13 @@
       config.json          the RunConfig and the versions of pinojax, jax and mujoco
       history.csv          one row per generation and seed
       checkpoints/<gen>/   orbax checkpoints (pinojax.io.checkpoint)
-      population.json      the last population of the best seed
+      population.json      the last population of best/'s seed
       pareto.csv           multi-objective runs (vega, nsga2): the final non-dominated set, one
                            row per genome (its objectives and the problem's `describe` columns)
       front/knee/          ... the front's knee point, written as best/ is
       best/                the best genome, as its problem writes it (`Problem.write_solution`;
-                           for the biped: genome.json, robot.xml, trajectory.npz)
+                           for the biped: genome.json, robot.xml, trajectory.npz), and
+                           selection.csv: the candidates replayed alone to choose it
       seeds/seed-<k>/      the same for each seed of a run of several
       figures/fitness.png  best and mean fitness per generation (fig. 7), and the problem's own
 
@@ -24,6 +25,7 @@ import json
 import os
 from importlib import metadata as importlib_metadata
 from pathlib import Path
+from typing import NamedTuple
 
 import jax
 import numpy as np
@@ -163,24 +165,102 @@ def load_best(run_dir, best_dir: str = "best") -> dict:
     return best
 
 
-def write_results(out_dir, problem, state, history: list[dict], config) -> dict:
+class Candidate(NamedTuple):
+    """A genome that may become best/: where it comes from and its batched score."""
+
+    seed: int
+    """Index of its seed in the run (0 .. S-1)."""
+    source: str
+    """"best" (the seed's best of the evolution) or "final" (a row of its final population)."""
+    row: int
+    """Its row in the final population (-1 for a seed's best)."""
+    genes: np.ndarray
+    """(G,)"""
+    fitness: np.ndarray
+    """(K,) its score in a batch: evolution's for a seed's best, the final screening's else."""
+
+
+def _ranked(values) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    return np.where(np.isfinite(values), values, -np.inf)
+
+
+def best_candidates(state, screen, count: int) -> list[Candidate]:
+    """At most `count` distinct genomes to replay for best/, the evolution's best first.
+
+    The evolution's best (of all seeds, by the first objective) comes first; then, by their
+    batched score (first objective, best first; ties in this order), each seed's best and every
+    row of the final populations `state.population` (S, P, G), whose scores are `screen`
+    (S, P, K) (their evaluation as the next generation; None: no final rows).
+    """
+    best_fitness = np.asarray(state.best_fitness)  # (S, K)
+    best_genomes = np.asarray(state.best_genome)   # (S, G)
+    pool = [Candidate(s, "best", -1, best_genomes[s], best_fitness[s])
+            for s in range(len(best_fitness))]
+    if screen is not None:
+        population, screen = np.asarray(state.population), np.asarray(screen)
+        pool += [Candidate(s, "final", r, population[s, r], screen[s, r])
+                 for s in range(population.shape[0]) for r in range(population.shape[1])]
+    first = int(np.argmax(_ranked(best_fitness[:, 0])))
+    order = np.argsort(-_ranked([c.fitness[0] for c in pool]), kind="stable")
+    chosen, seen = [], set()
+    for i in [first, *order]:
+        key = pool[i].genes.tobytes()
+        if key not in seen and len(chosen) < count:
+            seen.add(key)
+            chosen.append(pool[i])
+    return chosen
+
+
+def choose_best(candidates: list[Candidate], replayed: list) -> int:
+    """Index of the candidate whose replayed fitness (K,) is best by the first objective;
+    ties (and all non-finite) go to the earlier one."""
+    return int(np.argmax(_ranked([f[0] for f in replayed])))
+
+
+def write_selection(path, candidates: list[Candidate], replayed: list, chosen: int,
+                    objectives) -> None:
+    """selection.csv: one row per candidate, its origin, batched and replayed fitness."""
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["seed", "source", "row", *(f"batch_{k}" for k in objectives),
+                         *(f"replayed_{k}" for k in objectives), "chosen"])
+        for i, (c, replay) in enumerate(zip(candidates, replayed)):
+            writer.writerow([c.seed, c.source, c.row, *np.asarray(c.fitness, float).tolist(),
+                             *np.asarray(replay, float).tolist(), int(i == chosen)])
+
+
+def write_results(out_dir, problem, state, history: list[dict], config, screen=None) -> dict:
     """best/, seeds/seed-<k>/ (several seeds only), population.json and figures/ of a run;
     returns what best/genome.json holds.
 
-    best/ holds the best genome of all seeds (by the first objective); population.json the
-    next generation of that seed (what `--initial-population` starts from).
+    best/ holds, of up to `config.best_candidates` genomes (`best_candidates`: the evolution's
+    best, then the best scored of each seed's best and of the final populations, whose batched
+    scores (S, P, K) are `screen`), the one whose replay alone (`Problem.replay_fitness`) scores
+    best by the first objective; best/selection.csv lists them. A problem without
+    `replay_fitness` gets the evolution's best. population.json holds the next generation of
+    best/'s seed (what `--initial-population` starts from); seeds/seed-<k>/ each seed's best of
+    the evolution.
     """
     out_dir = Path(out_dir)
     best_fitness = np.asarray(state.best_fitness)  # (S, K)
-    first = best_fitness[:, 0]
-    best_seed = int(np.argmax(np.where(np.isfinite(first), first, -np.inf)))
+    replay = getattr(problem, "replay_fitness", None)
+    count = config.best_candidates if replay is not None else 1
+    candidates = best_candidates(state, screen, count)
+    replayed = [np.asarray(replay(c.genes)) for c in candidates] if replay else [None]
+    chosen = choose_best(candidates, replayed) if replay else 0
+    pick = candidates[chosen]
 
     def write(folder, seed):
         return problem.write_solution(folder, np.asarray(state.best_genome[seed]),
                                       best_fitness[seed], seed=config.seed + seed)
 
-    best = write(out_dir / "best", best_seed)
-    write_population(out_dir / POPULATION, np.asarray(state.population[best_seed]),
+    best = problem.write_solution(out_dir / "best", pick.genes, pick.fitness,
+                                  seed=config.seed + pick.seed)
+    if replay is not None:
+        write_selection(out_dir / "best" / "selection.csv", candidates, replayed, chosen,
+                        problem.objectives)
+    write_population(out_dir / POPULATION, np.asarray(state.population[pick.seed]),
                      problem.genome)
     if len(best_fitness) > 1:
         for seed in range(len(best_fitness)):

@@ -268,6 +268,12 @@ class CoevolutionProblem:
                               name=f"{self.robot.name}_evolved")
         return mjcf.with_settings(xml, self.sim)
 
+    def replay_fitness(self, genes) -> np.ndarray:
+        """Fitness (K,) of one genome (G,) in the episode `write_solution` records: simulated
+        alone and unpushed."""
+        _, metrics = self.jit_trajectory(jnp.asarray(genes))
+        return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), dtype=float)
+
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """genome.json, robot.xml and trajectory.npz of one genome in `folder`.
 

@@ -251,6 +251,12 @@ class PinoControllerProblem:
                               name=f"{self.robot.name}")
         return mjcf.with_settings(xml, self.sim)
 
+    def replay_fitness(self, genes) -> np.ndarray:
+        """Fitness (K,) of one genome (G,) in the episode `write_solution` records: simulated
+        alone and unpushed."""
+        _, metrics = self.jit_trajectory(jnp.asarray(genes))
+        return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), dtype=float)
+
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """genome.json (eq. 1's decoded parameters, the eq. 2 terms of the recorded, unpushed
         episode), robot.xml and trajectory.npz of one controller."""

@@ -31,3 +31,9 @@ for s in 2 3; do
   end=$(date +%s.%N)
   echo "seed $s resume: command wall $(echo "$end - $start" | bc) s" >> /tmp/tfw2/walls.txt
 done
+
+# best/ chosen again among 8 candidates replayed alone (the copies' best/selection.csv is
+# committed as pop100_s0/selection.csv and pop100_s1/selection.csv)
+for s in 0 1; do
+  .venv/bin/python experiments/results/cpu-2026-12-17/first_walker/choose_best.py /tmp/tfw/pop100_s$s /tmp/rechoose/s$s
+done
