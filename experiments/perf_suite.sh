@@ -15,7 +15,8 @@
 #           stopped by SIGTERM once this script has run $STOP_AT seconds (default 500; it
 #           checkpoints; resume with RESUME=path/to/run.tgz), packed into OUT_DIR/coevolve.tgz;
 #           its history.csv is copied to OUT_DIR. After the SIGTERM the run writes its
-#           checkpoint and results (up to 60 s more), so give the whole call STOP_AT + 90 s;
+#           checkpoint and results (up to 120 s more: best/ replays its candidates alone),
+#           so give the whole call STOP_AT + 150 s;
 # seeds     the same for `coevolve --seeds 32` (32 x 100 robots), packed into seeds32.tgz.
 # walkers   the walking check: `coevolve --pop 100 --seeds 8`, the default setting and objective
 #           (walk), packed into walkers.tgz (RESUME as for coevolve);
@@ -90,7 +91,7 @@ timed_run() {  # name, then coevolve flags of a new run: 300 generations until $
   fi
   local limit=$(( ${STOP_AT:-500} - SECONDS ))
   echo "== coevolve ${args[*]} --generations 300 for at most $limit s"
-  timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py "${args[@]}" \
+  timeout -s TERM -k 120 "$limit" $py experiments/coevolve.py "${args[@]}" \
     --generations 300 --no-render --no-progress
   tail -n 3 "$run/history.csv"
   cp "$run/history.csv" "$out/${name}_history.csv"
@@ -108,7 +109,7 @@ together_run() {  # name, then coevolve flags of a new run (300 generations unti
   fi
   local limit=$(( ${STOP_AT:-500} - SECONDS ))
   echo "== $name: coevolve ${args[*]} --generations 300 for at most $limit s"
-  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 60 "$limit" $py experiments/coevolve.py \
+  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 120 "$limit" $py experiments/coevolve.py \
     "${args[@]}" --generations 300 --no-progress > "$out/$name.log" 2>&1
   echo "== $name: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
   tar czf "$out/$name.tgz" --exclude=videos -C "$run" .
@@ -122,7 +123,7 @@ pino_run() {  # experiment A at table 1 (population 100, 300 generations, 10 s) 
   else args=(--preset paper --out "$run"); fi
   local limit=$(( ${STOP_AT:-500} - SECONDS ))
   echo "== pino: pino_controller.py ${args[*]} for at most $limit s"
-  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 60 "$limit" $py \
+  XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 120 "$limit" $py \
     experiments/pino_controller.py "${args[@]}" --no-render --no-progress > "$out/pino.log" 2>&1
   echo "== pino: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
   [ -f "$run/comparison.csv" ] || timeout 120 $py experiments/pino_controller.py \
