@@ -239,7 +239,7 @@ def test_one_float32_generation_step_in_process(full_run):
         assert float(metrics[column][0]) == pytest.approx(first[column], rel=0.05), column
 
 
-def test_best_candidates_rank_and_deduplicate():
+def test_best_candidates_rank_and_deduplicate(tmp_path):
     # Two seeds of three genomes; the final population's row 0 is seed 0's best (an elite).
     genes = np.arange(2 * 3 * 2, dtype=float).reshape(2, 3, 2) / 20
     state = SimpleNamespace(best_fitness=np.array([[0.3], [0.5]]),
@@ -256,3 +256,12 @@ def test_best_candidates_rank_and_deduplicate():
     # The best replayed score wins; ties and non-finite scores go to the earlier candidate.
     assert results.choose_best(chosen, [[0.1], [0.4], [0.4], [np.inf]]) == 1
     assert results.choose_best(chosen, [[np.nan], [-np.inf], [np.nan], [-np.inf]]) == 0
+    # selection.csv numbers the seeds as the run does (from --seed) and marks the choice.
+    results.write_selection(tmp_path / "selection.csv", chosen, [[0.1], [0.4], [0.4], [0.2]],
+                            1, ("walk",), first_seed=5)
+    with open(tmp_path / "selection.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["seed"], r["source"], r["row"], r["chosen"]) for r in rows] == [
+        ("6", "best", "-1", "0"), ("6", "final", "1", "1"), ("6", "final", "2", "0"),
+        ("5", "best", "-1", "0")]
+    assert float(rows[1]["batch_walk"]) == 0.6 and float(rows[1]["replayed_walk"]) == 0.4

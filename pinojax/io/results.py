@@ -219,14 +219,15 @@ def choose_best(candidates: list[Candidate], replayed: list) -> int:
 
 
 def write_selection(path, candidates: list[Candidate], replayed: list, chosen: int,
-                    objectives) -> None:
-    """selection.csv: one row per candidate, its origin, batched and replayed fitness."""
+                    objectives, first_seed: int = 0) -> None:
+    """selection.csv: one row per candidate, its origin (the seed numbered as the run's seeds
+    are, from `first_seed`), batched and replayed fitness."""
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["seed", "source", "row", *(f"batch_{k}" for k in objectives),
                          *(f"replayed_{k}" for k in objectives), "chosen"])
         for i, (c, replay) in enumerate(zip(candidates, replayed)):
-            writer.writerow([c.seed, c.source, c.row, *np.asarray(c.fitness, float).tolist(),
+            writer.writerow([first_seed + c.seed, c.source, c.row, *np.asarray(c.fitness, float).tolist(),
                              *np.asarray(replay, float).tolist(), int(i == chosen)])
 
 
@@ -259,7 +260,7 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
                                   seed=config.seed + pick.seed)
     if replay is not None:
         write_selection(out_dir / "best" / "selection.csv", candidates, replayed, chosen,
-                        problem.objectives)
+                        problem.objectives, first_seed=config.seed)
     write_population(out_dir / POPULATION, np.asarray(state.population[pick.seed]),
                      problem.genome)
     if len(best_fitness) > 1:
