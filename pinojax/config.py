@@ -277,11 +277,12 @@ class RunConfig:
     """A population.json (as runs write it) whose genomes form the first generation, repeated
     or cut to the population size; None: uniformly random genomes."""
     best_candidates: int = 8
-    """Genomes replayed alone at the end of a run to choose best/: the evolution's best and the
-    next best of each seed's best and of the final populations (scored in one more batched
-    evaluation). Each is simulated as best/ records it (alone, unpushed) and best/ is the one
-    that scores highest there; in float32 a genome's score moves with its batch, so the
-    evolution's best may not walk alone. 1: best/ is the evolution's best."""
+    """Genomes replayed at the end of a run to choose best/: the evolution's best and the next
+    best of each seed's best and of the final populations (scored in one more batched
+    evaluation). Each is simulated unpushed as best/ records it (alone in MJX) and, for the
+    biped, in the C engine; best/ is the one whose worse replay scores highest. In float32 a
+    genome's score moves with its batch, so the evolution's best may not walk alone.
+    1: best/ is the evolution's best."""
 
     def __post_init__(self):
         names = (self.objectives,) if isinstance(self.objectives, str) else self.objectives

@@ -79,17 +79,22 @@ def test_best_is_the_candidate_that_scores_best_alone(full_run):
     assert float(candidates[0]["batch_walk"]) == pytest.approx(
         max(r["fitness/best"] for r in rows), rel=1e-12)
     assert len({(c["seed"], c["source"], c["row"]) for c in candidates}) == len(candidates)
-    # best/ is the candidate that scored best alone, and holds that episode's score.
-    replayed = [float(c["replayed_walk"]) for c in candidates]
+    # best/ is the candidate whose worse replay (alone in MJX, in the C engine) scored best,
+    # and it holds the score of its MJX episode alone.
+    alone = [float(c["alone_walk"]) for c in candidates]
+    native = [float(c["native_walk"]) if c["native_walk"] else None for c in candidates]
+    assert native[int(np.argmax(alone))] is not None  # the best alone was replayed natively
+    worse = [min(a, n) for a, n in zip(alone, native) if n is not None]
     assert [c["chosen"] for c in candidates].count("1") == 1
     chosen = next(c for c in candidates if c["chosen"] == "1")
-    assert float(chosen["replayed_walk"]) == max(replayed)
+    assert min(float(chosen["alone_walk"]), float(chosen["native_walk"])) == max(worse)
+    # A candidate not replayed natively could not have won: its score alone is lower.
+    assert all(a < max(worse) for a, n in zip(alone, native) if n is None)
     assert best["fitness"] == best["episode"]["fitness"] == best["objectives"]["walk"]
-    assert best["fitness"] == pytest.approx(float(chosen["replayed_walk"]), rel=1e-12)
+    assert best["fitness"] == pytest.approx(float(chosen["alone_walk"]), rel=1e-12)
     assert best["evolution_fitness"]["walk"] == pytest.approx(float(chosen["batch_walk"]))
     # Unpushed and in float64, a genome scores alone as it did in its batch.
-    np.testing.assert_allclose(replayed, [float(c["batch_walk"]) for c in candidates],
-                               rtol=1e-9)
+    np.testing.assert_allclose(alone, [float(c["batch_walk"]) for c in candidates], rtol=1e-9)
 
 
 def test_same_seed_same_run(full_run, tmp_path):
@@ -253,15 +258,39 @@ def test_best_candidates_rank_and_deduplicate(tmp_path):
     assert float(chosen[1].fitness[0]) == 0.6
     assert [c.source for c in results.best_candidates(state, None, count=8)] == ["best", "best"]
     assert len(results.best_candidates(state, screen, count=1)) == 1
-    # The best replayed score wins; ties and non-finite scores go to the earlier candidate.
-    assert results.choose_best(chosen, [[0.1], [0.4], [0.4], [np.inf]]) == 1
-    assert results.choose_best(chosen, [[np.nan], [-np.inf], [np.nan], [-np.inf]]) == 0
-    # selection.csv numbers the seeds as the run does (from --seed) and marks the choice.
-    results.write_selection(tmp_path / "selection.csv", chosen, [[0.1], [0.4], [0.4], [0.2]],
-                            1, ("walk",), first_seed=5)
+    # The best score wins, a score being the worse of the replays; ties and non-finite scores
+    # go to the earlier candidate. The second replay runs only where it may still win.
+    calls = []
+
+    def replay(table):
+        def fitness(genes, name):
+            i = next(k for k, c in enumerate(chosen) if c.genes is genes)
+            calls.append((i, name))
+            return [table[name][i]]
+        return fitness
+
+    table = {"alone": [0.1, 0.4, 0.5, 0.4], "native": [0.3, 0.4, 0.2, 0.4]}
+    scores, best = results.replay_candidates(chosen, replay(table), ("alone", "native"))
+    assert best == 1  # 0.4 in both; candidate 3 ties later, candidate 2 is 0.2 natively
+    assert [n for n in calls if n[1] == "native"] == [(2, "native"), (1, "native"),
+                                                       (3, "native")]
+    assert "native" not in scores[0] and float(scores[2]["native"][0]) == 0.2
+    calls.clear()
+    table = {"alone": [np.nan, -np.inf, np.nan, -np.inf], "native": [1.0] * 4}
+    assert results.replay_candidates(chosen, replay(table), ("alone", "native"))[1] == 0
+    assert not [n for n in calls if n[1] == "native"]
+    scores, best = results.replay_candidates(chosen, replay(table), ("alone",))
+    assert best == 0 and len(scores) == 4
+    # selection.csv numbers the seeds as the run does (from --seed), leaves replays not run
+    # empty and marks the choice.
+    table = {"alone": [0.1, 0.4, 0.5, 0.4], "native": [0.3, 0.4, 0.2, 0.4]}
+    scores, best = results.replay_candidates(chosen, replay(table), ("alone", "native"))
+    results.write_selection(tmp_path / "selection.csv", chosen, scores, best, ("walk",),
+                            ("alone", "native"), first_seed=5)
     with open(tmp_path / "selection.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [(r["seed"], r["source"], r["row"], r["chosen"]) for r in rows] == [
         ("6", "best", "-1", "0"), ("6", "final", "1", "1"), ("6", "final", "2", "0"),
         ("5", "best", "-1", "0")]
-    assert float(rows[1]["batch_walk"]) == 0.6 and float(rows[1]["replayed_walk"]) == 0.4
+    assert float(rows[1]["batch_walk"]) == 0.6 and float(rows[1]["alone_walk"]) == 0.4
+    assert rows[0]["native_walk"] == "" and float(rows[2]["native_walk"]) == 0.2

@@ -10,7 +10,7 @@
       front/knee/          ... the front's knee point, written as best/ is
       best/                the best genome, as its problem writes it (`Problem.write_solution`;
                            for the biped: genome.json, robot.xml, trajectory.npz), and
-                           selection.csv: the candidates replayed alone to choose it
+                           selection.csv: the candidates replayed to choose it
       seeds/seed-<k>/      the same for each seed of a run of several
       figures/fitness.png  best and mean fitness per generation (fig. 7), and the problem's own
 
@@ -212,23 +212,44 @@ def best_candidates(state, screen, count: int) -> list[Candidate]:
     return chosen
 
 
-def choose_best(candidates: list[Candidate], replayed: list) -> int:
-    """Index of the candidate whose replayed fitness (K,) is best by the first objective;
-    ties (and all non-finite) go to the earlier one."""
-    return int(np.argmax(_ranked([f[0] for f in replayed])))
+def replay_candidates(candidates: list[Candidate], replay_fitness, replays=("alone",)):
+    """Replay the candidates and choose best/: returns ([{replay: fitness (K,)}, ...], index).
+
+    A candidate's score is its lowest first objective over the `replays` (names passed to
+    `replay_fitness(genes, name)`); the best score wins, ties (and all non-finite) go to the
+    earlier candidate. Every candidate gets the first replay; the others run in the order of
+    its score, best first, only while a candidate may still win (its score is at most the first
+    replay's), so a later replay that costs more runs for few of them.
+    """
+    first, rest = replays[0], replays[1:]
+    scores = [{first: np.asarray(replay_fitness(c.genes, first), float)} for c in candidates]
+    bound = _ranked([s[first][0] for s in scores])
+    chosen, chosen_score = 0, -np.inf
+    for i in np.argsort(-bound, kind="stable"):
+        if bound[i] == -np.inf or bound[i] < chosen_score:
+            break
+        for name in rest:
+            scores[i][name] = np.asarray(replay_fitness(candidates[i].genes, name), float)
+        score = min(float(_ranked(s[0])) for s in scores[i].values())
+        if score > chosen_score or (score == chosen_score and i < chosen):
+            chosen, chosen_score = int(i), score
+    return scores, chosen
 
 
-def write_selection(path, candidates: list[Candidate], replayed: list, chosen: int,
-                    objectives, first_seed: int = 0) -> None:
-    """selection.csv: one row per candidate, its origin (the seed numbered as the run's seeds
-    are, from `first_seed`), batched and replayed fitness."""
+def write_selection(path, candidates: list[Candidate], scores: list[dict], chosen: int,
+                    objectives, replays=("alone",), first_seed: int = 0) -> None:
+    """selection.csv: one row per candidate: its origin (the seed numbered as the run's seeds
+    are, from `first_seed`), its batched fitness and each replay's (empty where not run)."""
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["seed", "source", "row", *(f"batch_{k}" for k in objectives),
-                         *(f"replayed_{k}" for k in objectives), "chosen"])
-        for i, (c, replay) in enumerate(zip(candidates, replayed)):
-            writer.writerow([first_seed + c.seed, c.source, c.row, *np.asarray(c.fitness, float).tolist(),
-                             *np.asarray(replay, float).tolist(), int(i == chosen)])
+                         *(f"{r}_{k}" for r in replays for k in objectives), "chosen"])
+        for i, (c, score) in enumerate(zip(candidates, scores)):
+            replayed = [np.asarray(score[r], float).tolist() if r in score
+                        else [""] * len(objectives) for r in replays]
+            writer.writerow([first_seed + c.seed, c.source, c.row,
+                             *np.asarray(c.fitness, float).tolist(),
+                             *(v for values in replayed for v in values), int(i == chosen)])
 
 
 def write_results(out_dir, problem, state, history: list[dict], config, screen=None) -> dict:
@@ -237,19 +258,20 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
 
     best/ holds, of up to `config.best_candidates` genomes (`best_candidates`: the evolution's
     best, then the best scored of each seed's best and of the final populations, whose batched
-    scores (S, P, K) are `screen`), the one whose replay alone (`Problem.replay_fitness`) scores
-    best by the first objective; best/selection.csv lists them. A problem without
-    `replay_fitness` gets the evolution's best. population.json holds the next generation of
-    best/'s seed (what `--initial-population` starts from); seeds/seed-<k>/ each seed's best of
-    the evolution.
+    scores (S, P, K) are `screen`), the one whose replays (the problem's `replay_fitness` for
+    each of its `replays`, e.g. alone in MJX and in the C engine) score best by the first
+    objective in the worse of them (`replay_candidates`); best/selection.csv lists them. A
+    problem without `replay_fitness` gets the evolution's best. population.json holds the next
+    generation of best/'s seed (what `--initial-population` starts from); seeds/seed-<k>/ each
+    seed's best of the evolution.
     """
     out_dir = Path(out_dir)
     best_fitness = np.asarray(state.best_fitness)  # (S, K)
     replay = getattr(problem, "replay_fitness", None)
     count = config.best_candidates if replay is not None else 1
     candidates = best_candidates(state, screen, count)
-    replayed = [np.asarray(replay(c.genes)) for c in candidates] if replay else [None]
-    chosen = choose_best(candidates, replayed) if replay else 0
+    replays = tuple(getattr(problem, "replays", ("alone",)))
+    scores, chosen = replay_candidates(candidates, replay, replays) if replay else ([], 0)
     pick = candidates[chosen]
 
     def write(folder, seed):
@@ -259,8 +281,8 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     best = problem.write_solution(out_dir / "best", pick.genes, pick.fitness,
                                   seed=config.seed + pick.seed)
     if replay is not None:
-        write_selection(out_dir / "best" / "selection.csv", candidates, replayed, chosen,
-                        problem.objectives, first_seed=config.seed)
+        write_selection(out_dir / "best" / "selection.csv", candidates, scores, chosen,
+                        problem.objectives, replays, first_seed=config.seed)
     write_population(out_dir / POPULATION, np.asarray(state.population[pick.seed]),
                      problem.genome)
     if len(best_fitness) > 1:

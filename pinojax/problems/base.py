@@ -56,9 +56,10 @@ class Problem(Protocol):
         """Write one genome (the best of a seed) into `folder` (genome.json at least);
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
 
-    # Optional: replay_fitness(genes (G,)) -> (K,) the fitness of the episode `write_solution`
-    # records (the problem's own replay, e.g. alone and unpushed). With it, best/ is chosen
-    # among several candidates by that replay (`pinojax.io.results.write_results`).
+    # Optional: `replays` (names, the first being the episode `write_solution` records) and
+    # replay_fitness(genes (G,), replay) -> (K,) the fitness of one genome in that replay (e.g.
+    # alone and unpushed, or in another engine). With them, best/ is chosen among several
+    # candidates by the worse of their replays (`pinojax.io.results.write_results`).
 
     def figures(self, out_dir: Path, history: list[dict]) -> None:
         """Problem-specific figures of a finished run (the fitness plot is generic)."""

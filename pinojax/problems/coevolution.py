@@ -17,15 +17,20 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 
-from pinojax import gait, morphology, objectives, rollout
+from pinojax import gait, morphology, objectives, replay, rollout
 from pinojax.config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.io import mjcf
 from pinojax.robots import BIPED10, Layout, Robot, biped10
+
+#: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics` holds the
+#: centre of mass, the health flags and the gait, not the torques and angular speeds).
+NATIVE_OBJECTIVES = ("walk", "distance", "movability", "forward")
 
 LAYOUT = GenomeLayout((
     Segment("thigh_m", 1, 0.04, 0.24, "m", "thigh length (both legs)"),
@@ -268,11 +273,32 @@ class CoevolutionProblem:
                               name=f"{self.robot.name}_evolved")
         return mjcf.with_settings(xml, self.sim)
 
-    def replay_fitness(self, genes) -> np.ndarray:
-        """Fitness (K,) of one genome (G,) in the episode `write_solution` records: simulated
-        alone and unpushed."""
-        _, metrics = self.jit_trajectory(jnp.asarray(genes))
-        return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), dtype=float)
+    @property
+    def replays(self) -> tuple[str, ...]:
+        """The replays best/ is chosen by (`replay_fitness`): "alone", the MJX episode that
+        best/ records, and "native", the C engine's replay of best/robot.xml that `show` runs,
+        when the first objective is one the C engine's metrics can score."""
+        return ("alone", "native") if self.objectives[0] in NATIVE_OBJECTIVES else ("alone",)
+
+    def replay_fitness(self, genes, name: str = "alone") -> np.ndarray:
+        """Fitness (K,) of one genome (G,) replayed unpushed: "alone", the MJX episode that
+        `write_solution` records; "native", the C engine's episode (float64) of the robot.xml it
+        writes, ended when the robot stops, NaN for objectives it cannot score."""
+        if name == "alone":
+            _, metrics = self.jit_trajectory(jnp.asarray(genes))
+            return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), float)
+        if name != "native":
+            raise ValueError(f"unknown replay {name!r}; choose from alone, native")
+        from pinojax import show  # (show builds on this module)
+
+        lengths = np.asarray(self.lengths(jnp.asarray(genes)), dtype=float)
+        model = mujoco.MjModel.from_xml_string(self.robot_xml(lengths))
+        _, metrics = show.replay_genome(genes, self.sim, mj_model=model, until_stopped=True)
+        with jax.enable_x64(True):  # score the float64 episode in float64
+            values = objectives.evaluate(self.objectives, replay.native_episode_metrics(metrics),
+                                         self.sim)
+        scored = [n in NATIVE_OBJECTIVES for n in self.objectives]
+        return np.where(scored, np.asarray(values, float), np.nan)
 
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """genome.json, robot.xml and trajectory.npz of one genome in `folder`.

@@ -251,9 +251,14 @@ class PinoControllerProblem:
                               name=f"{self.robot.name}")
         return mjcf.with_settings(xml, self.sim)
 
-    def replay_fitness(self, genes) -> np.ndarray:
+    replays = ("alone",)
+    """The replays best/ is chosen by (`replay_fitness`)."""
+
+    def replay_fitness(self, genes, name: str = "alone") -> np.ndarray:
         """Fitness (K,) of one genome (G,) in the episode `write_solution` records: simulated
         alone and unpushed."""
+        if name != "alone":
+            raise ValueError(f"unknown replay {name!r}; choose from alone")
         _, metrics = self.jit_trajectory(jnp.asarray(genes))
         return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), dtype=float)
 
