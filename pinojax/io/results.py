@@ -181,6 +181,7 @@ class Candidate(NamedTuple):
 
 
 def _ranked(values) -> np.ndarray:
+    """Scores as floats for ranking, higher is better: every non-finite one as -inf."""
     values = np.asarray(values, dtype=float)
     return np.where(np.isfinite(values), values, -np.inf)
 
