@@ -318,6 +318,16 @@ def _print_summary(folder: Path) -> None:
         print(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: {ep['steps']} "
               f"alternating steps, mean forward speed {ep['speed_m_s']:.3f} m/s, upper body "
               f"tilted {ep['tilt_max_deg']:.1f} deg at most")
+    selection = folder / "best" / "selection.csv"
+    if selection.is_file():
+        with selection.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        chosen = next((row for row in rows if row["chosen"] == "1"), None)
+        if chosen is not None:
+            origin = ("the evolution's best" if chosen["source"] == "best"
+                      else f"row {chosen['row']} of the final population")
+            print(f"best/ is {origin} of seed {chosen['seed']}, chosen among {len(rows)} "
+                  f"candidates by their replays ({selection})")
     print(f"results in {folder}")
 
 

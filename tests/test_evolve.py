@@ -68,7 +68,7 @@ def test_robot_xml_compiles_with_the_decoded_lengths(full_run):
     assert best["decoded"]["thigh_m"][0] == pytest.approx(lengths["thigh"])
 
 
-def test_best_is_the_candidate_that_scores_best_alone(full_run):
+def test_best_is_the_candidate_whose_replays_score_best(full_run, capsys):
     rows = read_history(full_run)
     best = json.loads((full_run / "best" / "genome.json").read_text())
     with open(full_run / "best" / "selection.csv", newline="") as f:
@@ -95,6 +95,12 @@ def test_best_is_the_candidate_that_scores_best_alone(full_run):
     assert best["evolution_fitness"]["walk"] == pytest.approx(float(chosen["batch_walk"]))
     # Unpushed and in float64, a genome scores alone as it did in its batch.
     np.testing.assert_allclose(alone, [float(c["batch_walk"]) for c in candidates], rtol=1e-9)
+    # The command line's summary says which candidate best/ is.
+    cli._print_summary(full_run)
+    origin = ("the evolution's best" if chosen["source"] == "best"
+              else f"row {chosen['row']} of the final population")
+    assert (f"best/ is {origin} of seed 0, chosen among {len(candidates)} candidates"
+            in capsys.readouterr().out)
 
 
 def test_same_seed_same_run(full_run, tmp_path):
