@@ -88,8 +88,11 @@ def test_best_is_the_candidate_whose_replays_score_best(full_run, capsys):
     assert [c["chosen"] for c in candidates].count("1") == 1
     chosen = next(c for c in candidates if c["chosen"] == "1")
     assert min(float(chosen["alone_walk"]), float(chosen["native_walk"])) == max(worse)
-    # A candidate not replayed natively could not have won: its score alone is lower.
-    assert all(a < max(worse) for a, n in zip(alone, native) if n is None)
+    # A candidate not replayed natively could not have won: its score alone is lower, or equal
+    # and it comes after the chosen one (a tie goes to the earlier candidate).
+    index = candidates.index(chosen)
+    assert all(a < max(worse) or (a == max(worse) and i > index)
+               for i, (a, n) in enumerate(zip(alone, native)) if n is None)
     assert best["fitness"] == best["episode"]["fitness"] == best["objectives"]["walk"]
     assert best["fitness"] == pytest.approx(float(chosen["alone_walk"]), rel=1e-12)
     assert best["evolution_fitness"]["walk"] == pytest.approx(float(chosen["batch_walk"]))
@@ -277,10 +280,12 @@ def test_best_candidates_rank_and_deduplicate(tmp_path):
 
     table = {"alone": [0.1, 0.4, 0.5, 0.4], "native": [0.3, 0.4, 0.2, 0.4]}
     scores, best = results.replay_candidates(chosen, replay(table), ("alone", "native"))
-    assert best == 1  # 0.4 in both; candidate 3 ties later, candidate 2 is 0.2 natively
-    assert [n for n in calls if n[1] == "native"] == [(2, "native"), (1, "native"),
-                                                       (3, "native")]
-    assert "native" not in scores[0] and float(scores[2]["native"][0]) == 0.2
+    # 1 is 0.4 in both; 2 (replayed first, alone 0.5) is 0.2 natively; 3 could only tie with 1,
+    # and loses a tie to it, so it is not replayed natively.
+    assert best == 1
+    assert [n for n in calls if n[1] == "native"] == [(2, "native"), (1, "native")]
+    assert "native" not in scores[0] and "native" not in scores[3]
+    assert float(scores[2]["native"][0]) == 0.2
     calls.clear()
     table = {"alone": [np.nan, -np.inf, np.nan, -np.inf], "native": [1.0] * 4}
     assert results.replay_candidates(chosen, replay(table), ("alone", "native"))[1] == 0
@@ -299,4 +304,5 @@ def test_best_candidates_rank_and_deduplicate(tmp_path):
         ("6", "best", "-1", "0"), ("6", "final", "1", "1"), ("6", "final", "2", "0"),
         ("5", "best", "-1", "0")]
     assert float(rows[1]["batch_walk"]) == 0.6 and float(rows[1]["alone_walk"]) == 0.4
-    assert rows[0]["native_walk"] == "" and float(rows[2]["native_walk"]) == 0.2
+    assert rows[0]["native_walk"] == rows[3]["native_walk"] == ""
+    assert float(rows[2]["native_walk"]) == 0.2

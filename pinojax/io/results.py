@@ -220,14 +220,16 @@ def replay_candidates(candidates: list[Candidate], replay_fitness, replays=("alo
     `replay_fitness(genes, name)`); the best score wins, ties (and all non-finite) go to the
     earlier candidate. Every candidate gets the first replay; the others run in the order of
     its score, best first, only while a candidate may still win (its score is at most the first
-    replay's), so a later replay that costs more runs for few of them.
+    replay's, and it loses a tie to an earlier one), so a replay that costs more runs for few.
     """
     first, rest = replays[0], replays[1:]
     scores = [{first: np.asarray(replay_fitness(c.genes, first), float)} for c in candidates]
     bound = _ranked([s[first][0] for s in scores])
     chosen, chosen_score = 0, -np.inf
     for i in np.argsort(-bound, kind="stable"):
-        if bound[i] == -np.inf or bound[i] < chosen_score:
+        # Ties go to the earlier candidate, and equal bounds come in the candidates' order.
+        if bound[i] == -np.inf or bound[i] < chosen_score or (
+                bound[i] == chosen_score and i > chosen):
             break
         for name in rest:
             scores[i][name] = np.asarray(replay_fitness(candidates[i].genes, name), float)
