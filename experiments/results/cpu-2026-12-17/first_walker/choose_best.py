@@ -1,10 +1,10 @@
 """best/ of a finished run chosen again as runs now choose it: restore its last checkpoint
 into a copy of the folder, score the final population (runner.final_screen) and replay the
-candidates alone (results.write_results). Used on /tmp/tfw/pop100_s0 and _s1:
+candidates (results.write_results: alone in MJX, then in the C engine). Used on /tmp/tfw/pop100_s0 and _s1:
 
     .venv/bin/python choose_best.py /tmp/tfw/pop100_s0 /tmp/rechoose/s0
 """
-import sys, time, shutil, json
+import sys, time, shutil
 from pathlib import Path
 from pinojax import runner, problems
 from pinojax.io import results
