@@ -1,6 +1,7 @@
 """best/ of a finished run chosen again as runs now choose it: restore its last checkpoint
 into a copy of the folder, score the final population (runner.final_screen) and replay the
-candidates (results.write_results: alone in MJX, then in the C engine). Used on /tmp/tfw/pop100_s0 and _s1:
+candidates (results.write_results: alone in MJX, then in the C engine). Used on
+/tmp/tfw/pop100_s0 and _s1:
 
     .venv/bin/python choose_best.py /tmp/tfw/pop100_s0 /tmp/rechoose/s0
 """
