@@ -15,7 +15,7 @@
 #           stopped by SIGTERM once this script has run $STOP_AT seconds (default 500; it
 #           checkpoints; resume with RESUME=path/to/run.tgz), packed into OUT_DIR/coevolve.tgz;
 #           its history.csv is copied to OUT_DIR. After the SIGTERM the run writes its
-#           checkpoint and results (up to 120 s more: best/ replays its candidates alone),
+#           checkpoint and results (up to 120 s more: best/ replays its candidates),
 #           so give the whole call STOP_AT + 150 s;
 # seeds     the same for `coevolve --seeds 32` (32 x 100 robots), packed into seeds32.tgz.
 # walkers   the walking check: `coevolve --pop 100 --seeds 8`, the default setting and objective
