@@ -19,6 +19,12 @@ For each population size P the benchmark measures
   sequence of random torques, uniform within the torque limit and redrawn every physics step
   (`--native-controls zero` for zero torque).
 
+`--population FILE` replaces the random genomes with evolved ones: the co-evolution genomes of a
+population.json (a run folder's, or one written by `coevolve`), repeated in order up to each
+size. With the production simulation's falls and stalls on (`--episode-s 5 --fall-clearance-m
+0.001 --stall-time-s 0.5`), the batch then lives what an evolved generation lives, and
+`lived_steps_per_s` and `--compaction` say what such a generation costs.
+
 Steps per second are robot-steps: physics steps x robots / wall seconds. A size that does not
 fit in memory is reported as OOM and the benchmark goes on with the next one.
 
@@ -34,6 +40,7 @@ import os
 import platform
 import sys
 import time
+from pathlib import Path
 from typing import Annotated, Literal, Optional
 
 import jax
@@ -48,7 +55,8 @@ from pinojax import cli, morphology, rollout
 from pinojax._mjx import mjx
 from pinojax.config import SimConfig
 from pinojax.control import cpg_walker
-from pinojax.io.results import versions
+from pinojax.io.results import read_population, versions
+from pinojax.problems import coevolution
 from pinojax.replay import initial_state_native
 from pinojax.robots import BIPED10, Layout, biped10
 
@@ -97,6 +105,9 @@ class Benchmark:
     soles' touch forces from the contact forces): what skipping it saves."""
     json: Optional[str] = None
     """Write every number, the device, versions and config to this path."""
+    population: Optional[str] = None
+    """Evolved genomes instead of random ones: a co-evolution population.json (or a run folder
+    holding one), repeated in order up to each size."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,6 +124,9 @@ class BenchmarkConfig:
     native_controls: str
     json_path: str | None
     sensor_stage: bool = False
+    population_path: str | None = None
+    population: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    """Genomes (N, G) read from `population_path`, or None for random ones."""
 
     @property
     def physics_steps(self) -> int:
@@ -157,12 +171,22 @@ def parse_args(argv=None) -> BenchmarkConfig:
         folder = os.path.dirname(os.path.abspath(args.json))
         if not os.path.isdir(folder):
             _fail(f"--json: folder {folder} does not exist")
+    population = None
+    if args.population is not None:
+        path = Path(args.population)
+        if path.is_dir():
+            path = path / "population.json"
+        try:
+            population = read_population(path, coevolution.LAYOUT)
+        except ValueError as error:
+            _fail(f"--population: {error}")
     sim = dataclasses.replace(sim, chunk_s=min(sim.chunk_s, sim.episode_s))
     return BenchmarkConfig(
         sizes=sizes, sim=sim, repeats=args.repeats, seed=args.seed, devices=args.devices,
         native=not args.no_native, native_threads=args.native_threads,
         native_controls=args.native_controls, json_path=args.json,
-        sensor_stage=args.sensor_stage)
+        sensor_stage=args.sensor_stage,
+        population_path=None if population is None else str(path), population=population)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -218,6 +242,14 @@ def random_initial(key: jax.Array, population_size: int, layout: Layout) -> roll
     velocity = jax.random.uniform(key_velocity, (population_size, 2),
                                   minval=jnp.array([0.0, -0.1]), maxval=jnp.array([0.4, 0.1]))
     return rollout.InitialState(joint_angles_rad=angles, root_velocity_m_s=velocity)
+
+
+def evolved_population(genes: np.ndarray, population_size: int, spec: biped10.Biped10Spec):
+    """(lengths (P, 3) [m], controller params, initial states) of `population_size` robots:
+    the co-evolution genomes `genes` (N, G) decoded, repeated in order (row i is genes[i % N])."""
+    rows = jnp.asarray(genes[np.arange(population_size) % len(genes)])
+    phenotype = jax.jit(jax.vmap(lambda g: coevolution.decode(g, spec)))(rows)
+    return phenotype.lengths_m, phenotype.controller, phenotype.initial
 
 
 # ----------------------------------------------------------------------------------------------
@@ -483,6 +515,10 @@ def footnote(config: BenchmarkConfig, device: dict) -> str:
         f"{'falls/stalls disabled' if sim.fall_clearance_m < 0 else 'falls and stalls on'}, "
         f"compaction {sim.compaction or 'off'}, MuJoCo's sensor stage "
         f"{'on' if config.sensor_stage else 'off'}; compile = lower+compile.",
+        ("genomes: random (morphology, CPG parameters, initial posture)"
+         if config.population is None else
+         f"genomes: the {len(config.population)} of {config.population_path}, repeated in "
+         f"order, unpushed"),
         f"physics: {sim.integrator}, dt {sim.timestep_s:g} s, solver {sim.solver_iterations} "
         f"iterations / {sim.line_search_iterations} line search.",
         f"XLA_FLAGS: {device['xla_flags'] or '(none)'}.",
@@ -520,9 +556,12 @@ def run(config: BenchmarkConfig, print_fn=print) -> dict:
     for size in config.sizes:
         key = jax.random.fold_in(run_key, size)
         key_lengths, key_params, key_initial, key_native = jax.random.split(key, 4)
-        lengths = random_lengths(key_lengths, size, setup.spec)
-        params = random_params(key_params, size)
-        initial = random_initial(key_initial, size, setup.layout)
+        if config.population is None:
+            lengths = random_lengths(key_lengths, size, setup.spec)
+            params = random_params(key_params, size)
+            initial = random_initial(key_initial, size, setup.layout)
+        else:
+            lengths, params, initial = evolved_population(config.population, size, setup.spec)
 
         # MJX.
         try:
@@ -545,13 +584,17 @@ def run(config: BenchmarkConfig, print_fn=print) -> dict:
 
         results.append({"robots": size, "mjx": mjx_result, "native": native_result})
         print_fn(format_row(table_row(size, mjx_result, native_result), _WIDTHS))
+        episode_s = config.physics_steps * config.sim.timestep_s
         if mjx_result["status"] == "ok" and mjx_result["diverged"]:
             print_fn(f"  note: {mjx_result['diverged']} of {size} MJX robots diverged")
-            episode_s = config.physics_steps * config.sim.timestep_s
             if mjx_result["simulated_s_max"] < 0.99 * episode_s:
                 print_fn(f"  note: every MJX robot diverged by "
                          f"{mjx_result['simulated_s_max']:.3f} s, so the episode ended early "
                          f"and MJX steps/s is overstated")
+        if mjx_result["status"] == "ok" and mjx_result["lived_s_mean"] < episode_s - 1e-6:
+            print_fn(f"  lived: mean {mjx_result['lived_s_mean']:.2f} s, longest "
+                     f"{mjx_result['simulated_s_max']:.2f} s of {episode_s:g} s; "
+                     f"{_si(mjx_result['lived_steps_per_s'])} lived robot-steps/s")
         if native_result and native_result["status"] == "ok" and (
                 native_result["steps_simulated"] < native_result["steps_requested"]):
             print_fn(f"  note: native stopped early on MuJoCo warnings: "
@@ -563,7 +606,10 @@ def run(config: BenchmarkConfig, print_fn=print) -> dict:
     print_fn(footnote(config, device))
     report = {
         "device": device, "versions": versions(),
-        "config": {**{k: v for k, v in dataclasses.asdict(config).items() if k != "sim"},
+        "config": {**{k: v for k, v in dataclasses.asdict(config).items()
+                      if k not in ("sim", "population")},
+                   "population_genomes": (None if config.population is None
+                                          else len(config.population)),
                    "sim": dataclasses.asdict(config.sim),
                    "physics_steps": config.physics_steps,
                    "native_distinct_morphologies_max": NATIVE_MORPHOLOGIES},

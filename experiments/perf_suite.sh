@@ -35,9 +35,10 @@
 #           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
 #           paper; the comparison with the hand-designed gait after it stops), into pino.tgz.
 # pino      experiment A alone, as in `together` (the GPU to itself).
-# levers    batch compaction: the benchmark at population 1000 with falls and stalls on
-#           (random genomes, 5 s episodes), without and with --compaction 2 (no C engine),
-#           then at population 100 with the C engine (the speed goal's baseline);
+# levers    batch compaction: the benchmark at 1000 and 3200 robots with falls and stalls on
+#           (an evolved population of 100 with a few walkers, repeated; 5 s episodes), without
+#           and with --compaction 2 (no C engine), then at population 100 with the C engine
+#           (the speed goal's baseline);
 # islands   until $STOP_AT, three runs at once for the time to the first walker: --pop 100,
 #           --seeds 8 and --islands 8, packed into pop100.tgz, seeds8.tgz, islands8.tgz.
 # profile   experiments/profile_step.py at population 100 and 16384: kernels per physics step
@@ -195,9 +196,10 @@ for part in "$@"; do
       ;;
     pino) pino_run ;;
     levers)
-      falls=(--episode-s 5.0 --fall-clearance-m 0.001 --stall-time-s 0.5 --no-native)
-      bench falls_c0 --sizes 1000 "${falls[@]}" --compaction 0
-      bench falls_c2 --sizes 1000 "${falls[@]}" --compaction 2
+      falls=(--episode-s 5.0 --fall-clearance-m 0.001 --stall-time-s 0.5 --no-native
+             --population experiments/results/cpu-2026-12-17/first_walker/pop100_s1)
+      bench evolved_c0 --sizes 1000,3200 "${falls[@]}" --compaction 0
+      bench evolved_c2 --sizes 1000,3200 "${falls[@]}" --compaction 2
       bench native100 --sizes 100
       ;;
     islands)

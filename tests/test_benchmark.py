@@ -9,7 +9,9 @@ import os
 import sys
 
 import jax
+import jax.numpy as jnp
 import mujoco
+import numpy as np
 import pytest
 
 from conftest import load_experiment
@@ -52,6 +54,29 @@ def test_bad_arguments_exit_with_one_line(benchmark, capsys):
         benchmark.main(["--sizes", "8,-3"])
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         "benchmark.py: error: --sizes must be positive integers, got '8,-3'")
+
+
+def test_evolved_population_repeats_the_genomes_in_order(benchmark):
+    from pinojax.problems import coevolution
+    from pinojax.robots import BIPED10
+    genes = np.random.default_rng(0).uniform(size=(2, coevolution.LAYOUT.size))
+    lengths, params, initial = benchmark.evolved_population(genes, 5, BIPED10.spec)
+    for row in range(5):
+        expected = coevolution.decode(jnp.asarray(genes[row % 2]), BIPED10.spec)
+        np.testing.assert_allclose(lengths[row], expected.lengths_m, rtol=1e-6)
+        np.testing.assert_allclose(params.beta[row], expected.controller.beta, rtol=1e-6)
+        np.testing.assert_allclose(initial.joint_angles_rad[row],
+                                   expected.initial.joint_angles_rad, rtol=1e-6)
+    assert not np.allclose(lengths[0], lengths[1])
+
+
+def test_foreign_population_exits_with_one_line(benchmark, tmp_path, capsys):
+    (tmp_path / "population.json").write_text('{"genome": {}, "genes": [[0.5]]}')
+    with pytest.raises(SystemExit):
+        benchmark.main(["--population", str(tmp_path)])
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"benchmark.py: error: --population: {tmp_path / 'population.json'} holds genomes of "
+        "another layout than this problem's")
 
 
 @pytest.fixture(scope="module")
