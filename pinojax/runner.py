@@ -21,7 +21,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from pinojax import evolve, problems
+from pinojax import evolve, problems, program_cache
 from pinojax.ga import selection
 from pinojax.config import PRESETS, GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
 from pinojax.io import results
@@ -219,11 +219,18 @@ _COMPILED: dict = {}
 
 def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
     sharding = state_sharding(devices, ga)
+    state = jax.eval_shape(lambda: _initial_states(0, seeds, ga, problem.genome.size,
+                                                   len(problem.objectives)))
+    if sharding is None:  # a stored trace, if the problem allows it (pinojax.program_cache)
+        stored = program_cache.compile_stored(
+            functools.partial(evolve.seeds_generation_step, problem=problem), problem,
+            state, ga)
+        if stored is not None:
+            compiled, trace_s, xla_s = stored
+            return compiled, CompileTime(trace_s=trace_s, xla_s=xla_s)
     # Metrics come back replicated, so that every process can read them.
     step = jax.jit(functools.partial(evolve.seeds_generation_step, problem=problem),
                    out_shardings=None if sharding is None else (sharding, sharding.generation))
-    state = jax.eval_shape(lambda: _initial_states(0, seeds, ga, problem.genome.size,
-                                                   len(problem.objectives)))
     if sharding is not None:
         state = jax.tree_util.tree_map(
             lambda x, s: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=s), state, sharding)

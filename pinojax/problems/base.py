@@ -56,6 +56,11 @@ class Problem(Protocol):
         """Write one genome (the best of a seed) into `folder` (genome.json at least);
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
 
+    # Optional: program_settings() -> dict, JSON-able, of everything beyond `fingerprint()`,
+    # `objectives` and the input shapes that shapes the traced generation step (the simulation's
+    # compaction, say). With it, the traced step is stored and reused by later runs of the same
+    # setting (`pinojax.program_cache`); without it, every run traces the step anew.
+
     # Optional: `replays` (names, the first being the episode `write_solution` records) and
     # replay_fitness(genes (G,), replay) -> (K,) the fitness of one genome in that replay (e.g.
     # alone and unpushed, or in another engine). With them, best/ is chosen among several

@@ -229,6 +229,10 @@ class CoevolutionProblem:
         return {"genome": self.genome.fingerprint(), **self.robot.fingerprint(),
                 "sim": self.sim.fingerprint()}
 
+    def program_settings(self) -> dict:
+        """What shapes the traced generation step beyond the fingerprint (`program_cache`)."""
+        return {"sim": dataclasses.asdict(self.sim)}
+
     # -- the run folder --------------------------------------------------------------------------
 
     @functools.cached_property
