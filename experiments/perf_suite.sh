@@ -52,8 +52,8 @@
 #           MuJoCo's sensor stage back on (--sensor-stage: what computing the touch forces from
 #           the contact forces saves);
 # cache     compile time of the pop-100 generation step with a persistent compilation cache,
-#           cold (split into XLA's stages: compile_time.py --passes) and then warm (two
-#           processes);
+#           cold (split into XLA's stages: compile_time.py --passes), then warm (its stored
+#           trace read back), then warm without the stored trace (three processes);
 # firstwalker  `coevolve --pop 100 --seeds 32` until $STOP_AT, packed into seeds32w.tgz (its
 #           history says when the first walker appeared).
 # warpparts stash the parts of a GPU-only warp-lang install carried in .warp/ (warp.tar.xz.*:
@@ -229,9 +229,12 @@ for part in "$@"; do
       ;;
     cache)
       rm -rf /tmp/xla_cold
-      for name in cold warm; do
+      for name in cold warm traced; do
         echo "== compile time: persistent cache, $name"
         passes=; [ $name = cold ] && passes=--passes  # where the cold compile's seconds go
+        # traced: the XLA cache warm, the stored trace removed (what a warm compile cost before
+        # pinojax.program_cache)
+        [ $name = traced ] && rm -rf /tmp/xla_cold/pinojax-programs
         timeout 240 $py experiments/compile_time.py --pop 100 --cache /tmp/xla_cold $passes \
           --json "$out/compile_cache_$name.json"
       done
