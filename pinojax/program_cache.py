@@ -34,7 +34,6 @@ from pathlib import Path
 
 import jax
 import jaxlib
-import mujoco
 from jax import export
 
 import pinojax
@@ -90,7 +89,9 @@ def program_key(problem, in_tree, in_avals) -> str | None:
         "problem": [type(problem).__module__, type(problem).__qualname__, problem.name,
                     list(problem.objectives), problem.fingerprint(), settings()],
         "inputs": [str(in_tree), [str(aval) for aval in in_avals]],
-        "versions": [jax.__version__, jaxlib.__version__, mujoco.__version__],
+        # MuJoCo's only where it is loaded: a problem without it cannot depend on it.
+        "versions": [jax.__version__, jaxlib.__version__,
+                     getattr(sys.modules.get("mujoco"), "__version__", None)],
         "device": [device.platform, device.device_kind, len(jax.devices())],
         "jax_config": sorted((name, repr(value)) for name, value in jax.config.values.items()),
         "sources": sources,
