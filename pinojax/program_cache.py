@@ -135,13 +135,13 @@ def compile_stored(function, problem, *args):
     The compiled step is called like `function(*args)`. A program that cannot be exported
     (e.g. a custom call without a compatibility guarantee) is compiled from its trace.
     """
+    t0 = time.perf_counter()
     leaves, in_tree = jax.tree_util.tree_flatten(args)
     avals = [_abstract(x) for x in leaves]
     key = program_key(problem, in_tree, avals)
     path = None if key is None else _path(key)
     if path is None:
         return None
-    t0 = time.perf_counter()
     stored = _read(path)
     if stored is None:
         out = {}
@@ -154,8 +154,8 @@ def compile_stored(function, problem, *args):
         try:
             exported = export.export(jax.jit(flat))(*avals)
             blob = exported.serialize()
-        except (ValueError, NotImplementedError, ImportError):
-            lowered = jax.jit(flat).lower(*avals)
+        except Exception:  # what export cannot serialise; an error of the trace itself
+            lowered = jax.jit(flat).lower(*avals)  # comes back from here
             t1 = time.perf_counter()
             compiled = lowered.compile()
             return FlatStep(compiled, out["tree"]), t1 - t0, time.perf_counter() - t1

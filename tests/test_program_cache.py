@@ -112,3 +112,17 @@ def test_a_broken_stored_file_is_traced_again_and_replaced(store):
     assert path.read_bytes() != b"not a program"
     new_state, _ = step(state, GA)
     assert new_state.population.shape == state.population.shape
+
+
+def test_a_step_that_cannot_be_exported_is_compiled_from_its_trace(store, monkeypatch):
+    def refuse(*args, **kwargs):
+        raise ValueError("Cannot serialize code with custom calls")
+
+    monkeypatch.setattr(program_cache.export, "export", refuse)
+    problem = StoredZDT1()
+    state, avals = _step_args(problem)
+    step, _, _ = _stored(problem, avals)
+    assert not store.exists()
+    new_state, metrics = step(state, GA)
+    assert new_state.population.shape == state.population.shape
+    assert np.all(np.isfinite(np.asarray(metrics["fitness/best"])))
