@@ -1,11 +1,12 @@
 """Traced generation steps kept on disk, so that a rerun or a resume skips tracing.
 
 With JAX's persistent compilation cache warm, most of what making the generation step runnable
-still costs is tracing the Python into a program (7.9 of 10.2 s on an H100, 9.8 of 13.6 s on a
-2-core CPU, experiments/PERF.md). `load_or_export` stores the traced program (`jax.export`,
+still costs is tracing the Python into a program (7.9 of 10.2 s on an H100, 7.3 of 8.7 s on a
+2-core CPU, experiments/PERF.md). `compile_stored` stores the traced program (`jax.export`,
 StableHLO) beside the compilation cache, in its folder's `pinojax-programs/`, and reads it back
 the next time the same step is asked for. Both paths then compile the stored program, so a run
-computes the same bits whether its program was traced now or earlier.
+computes the same bits whether its program was traced now or earlier. The folder is trusted as
+the compilation cache is (a stored file is unpickled): keep it the user's own.
 
 A stored program is only reused under a key of everything its trace read:
 - the problem's `program_settings()` (an opt-in: a problem without it is always traced), its
