@@ -196,14 +196,17 @@ def _flag(field: str) -> str:
     return "--" + field.split(".")[-1].replace("_", "-")
 
 
-def _resumed_config(args: Coevolve) -> RunConfig:
+def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     """The config saved in the folder to resume, with the flags that may change applied.
 
-    A flag is given when its value differs from the default; given settings other than
-    `RESUMABLE` must equal the run's own."""
+    A flag is given when its value differs from the default or, for `RESUMABLE` ones, when it
+    is on the command line `argv` (so `--generations 300` continues a run of 100 to the default
+    300); given settings other than `RESUMABLE` must equal the run's own."""
     saved = RunConfig.load(args.resume)
+    flags = {arg.split("=")[0] for arg in argv}
+    default = _fields_of_run(PRESETS["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
-             if value != _fields_of_run(PRESETS["default"])[name]}
+             if value != default[name] or (name in RESUMABLE and _flag(name) in flags)}
     own = _fields_of_run(saved)
     refused = [name for name, value in given.items()
                if name not in RESUMABLE and value != own[name]]
@@ -263,7 +266,7 @@ def coevolve_main(argv=None) -> int:
             if args.islands is not None:
                 raise UsageError("--islands is a setting of a new run; --resume continues "
                                  "the run's own")
-            config, out = _resumed_config(args), args.resume
+            config, out = _resumed_config(args, argv), args.resume
         else:
             given = any(a.split("=")[0] == "--migrate-every" for a in argv)
             config = with_islands(args.config, args.islands, migrate_every_given=given)

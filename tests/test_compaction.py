@@ -54,6 +54,12 @@ def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
     args = cli.parse_coevolve(["--resume", str(folder), "--generations", "3",
                                "--compaction", "1"])
     assert cli._resumed_config(args).sim.compaction == 1
+    # A resumable flag at its default value counts when it is given (also as --flag=value): a
+    # run of 2 generations goes on to the default 300.
+    argv = ["--resume", str(folder), "--generations", "300", "--compaction=0"]
+    resumed = cli._resumed_config(cli.parse_coevolve(argv), argv)
+    assert (resumed.generations, resumed.sim.compaction) == (300, 0)
+    assert cli._resumed_config(cli.parse_coevolve(["--resume", str(folder)])).generations == 2
     assert cli.coevolve_main(["--resume", str(folder), "--generations", "3", "--compaction",
                               "1", "--no-progress", "--no-compile-cache"]) == 0
     with pytest.raises(SystemExit):
