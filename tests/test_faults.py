@@ -10,6 +10,7 @@ import json
 import os
 import pathlib
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -142,6 +143,20 @@ def test_resume_with_nothing_to_do_warns_and_changes_nothing(workspace, capsys):
     assert "is at generation 2 already, not before --generations 1: nothing to do" in out
     assert "compiled" not in out
     assert snapshot(workspace / "run") == before
+
+
+def test_results_written_again_drop_what_showed_the_former_best(workspace, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    stale = [run / "best" / "replay.json", run / "figures" / "filmstrip.png",
+             run / "videos" / "best.mp4"]
+    for path in stale:
+        path.parent.mkdir(exist_ok=True)
+        path.write_text("of the former best")
+    assert cli.coevolve_main(["--resume", str(run), "--generations", "3", "--no-progress",
+                              "--no-render"]) == 0
+    assert [path for path in stale if path.exists()] == []
+    assert (run / "best" / "genome.json").is_file()
 
 
 # Real processes, real signals

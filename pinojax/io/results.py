@@ -13,6 +13,7 @@
                            selection.csv: the candidates replayed to choose it
       seeds/seed-<k>/      the same for each seed of a run of several
       figures/fitness.png  best and mean fitness per generation (fig. 7), and the problem's own
+      videos/, best/replay.json, figures/filmstrip.png, joints.png  what `show` draws of best/
 
 This module knows no problem: what best/ holds and which figures besides the fitness plot are
 drawn is the problem's business.
@@ -34,6 +35,12 @@ from pinojax.ga import algorithms
 from pinojax.io.checkpoint import CheckpointError
 
 HISTORY = "history.csv"
+
+#: What `show` draws of best/ (videos, filmstrips, the joint plot, the C-engine replay). Written
+#: again, best/ may hold another genome, so these go (until `show` draws them again): a folder
+#: never shows a robot that best/ does not hold.
+SHOWN = ("videos/best.mp4", "videos/best.gif", "figures/filmstrip.png",
+         "figures/knee_filmstrip.png", "figures/joints.png", "best/replay.json")
 
 
 def versions() -> dict:
@@ -281,6 +288,8 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
         return problem.write_solution(folder, np.asarray(state.best_genome[seed]),
                                       best_fitness[seed], seed=config.seed + seed)
 
+    for name in SHOWN:
+        (out_dir / name).unlink(missing_ok=True)
     best = problem.write_solution(out_dir / "best", pick.genes, pick.fitness,
                                   seed=config.seed + pick.seed)
     if replay is not None:
