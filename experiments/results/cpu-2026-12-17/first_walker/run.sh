@@ -37,3 +37,9 @@ done
 for s in 0 1; do
   .venv/bin/python experiments/results/cpu-2026-12-17/first_walker/choose_best.py /tmp/tfw/pop100_s$s /tmp/rechoose/s$s
 done
+
+# seed 1 continued from its rechosen copy (generation 100) to 300 generations, with one stage of
+# batch compaction (pop100_s1_300/; history.csv holds all 300 generations)
+cp -r /tmp/rechoose/s1 /tmp/s1_300
+.venv/bin/python experiments/coevolve.py --resume /tmp/s1_300 --generations 300 --compaction 1 \
+  --no-progress --no-render > /tmp/s1_300.log 2>&1
