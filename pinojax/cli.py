@@ -196,6 +196,11 @@ def _flag(field: str) -> str:
     return "--" + field.split(".")[-1].replace("_", "-")
 
 
+def _flags_given(argv) -> set[str]:
+    """The flags on a command line, without their values ("--generations=3" -> "--generations")."""
+    return {arg.split("=")[0] for arg in argv if arg.startswith("--")}
+
+
 def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     """The config saved in the folder to resume, with the flags that may change applied.
 
@@ -203,7 +208,7 @@ def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     is on the command line `argv` (so `--generations 300` continues a run of 100 to the default
     300); given settings other than `RESUMABLE` must equal the run's own."""
     saved = RunConfig.load(args.resume)
-    flags = {arg.split("=")[0] for arg in argv}
+    flags = _flags_given(argv)
     default = _fields_of_run(PRESETS["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
              if value != default[name] or (name in RESUMABLE and _flag(name) in flags)}
@@ -268,7 +273,7 @@ def coevolve_main(argv=None) -> int:
                                  "the run's own")
             config, out = _resumed_config(args, argv), args.resume
         else:
-            given = any(a.split("=")[0] == "--migrate-every" for a in argv)
+            given = "--migrate-every" in _flags_given(argv)
             config = with_islands(args.config, args.islands, migrate_every_given=given)
             if config.ga.migrate_every and config.seeds < 2:
                 raise UsageError("islands (--migrate-every) need two or more populations: "
