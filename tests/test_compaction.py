@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pinojax import rollout
-from pinojax.config import SimConfig
+from pinojax.config import RunConfig, SimConfig
 
 
 def test_compaction_sizes_quarter_the_batch_per_stage():
@@ -62,6 +62,9 @@ def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
     assert cli._resumed_config(cli.parse_coevolve(["--resume", str(folder)])).generations == 2
     assert cli.coevolve_main(["--resume", str(folder), "--generations", "3", "--compaction",
                               "1", "--no-progress", "--no-compile-cache"]) == 0
+    # config.json says what the run does now (it is what the next resume starts from).
+    saved = RunConfig.load(folder)
+    assert (saved.generations, saved.sim.compaction) == (3, 1)
     with pytest.raises(SystemExit):
         cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--episode-s", "2",
                            "--no-progress"])

@@ -77,6 +77,18 @@ def create_run_folder(out_dir, config: dict) -> Path:
     return out_dir
 
 
+def update_config(out_dir, config: dict) -> None:
+    """Rewrite a run folder's config.json after a resume changed a resumable setting (the
+    generations, devices or compaction), so that it says what the run is now doing."""
+    path = Path(out_dir) / "config.json"
+    saved = json.loads(path.read_text())
+    if saved.get("config") == config:
+        return
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps({"config": config, "versions": versions()}, indent=2))
+    os.replace(tmp, path)
+
+
 def history_rows(generation: int, metrics: dict, wall_s: float) -> list[dict]:
     """One history row per seed from the (seeds,)-batched metrics of one generation."""
     seeds = int(np.shape(next(iter(metrics.values())))[0])
