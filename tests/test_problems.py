@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import mujoco
+import numpy as np
 import pytest
 
 from pinojax import cli, problems
@@ -202,3 +203,17 @@ def test_a_robot_whose_body_changed_has_another_fingerprint():
     assert stronger.digest() != BIPED10.digest()
     problem = problems.make(RunConfig())
     assert problem.fingerprint()["robot_mjcf_sha256"] == BIPED10.digest()
+
+
+def test_remembers_recent_simulates_a_repeated_genome_once():
+    from pinojax.problems.base import remembers_recent
+
+    calls = []
+    fn = remembers_recent(lambda genes: calls.append(1) or len(calls), size=2)
+    genes = np.arange(4, dtype=np.float32)
+    assert fn(genes) == 1 and fn(genes.copy()) == 1  # same values: the remembered result
+    assert fn(genes.astype(np.float64)) == 2  # another dtype is another call
+    assert fn(genes) == 1  # still among the last two, and now the most recent
+    assert fn(genes + 1) == 3 and fn(genes) == 1  # float64 was the oldest: forgotten
+    assert fn(genes.astype(np.float64)) == 4
+    assert len(calls) == 4

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Callable, Protocol
 
 import jax
+import numpy as np
 
 from pinojax.genome import GenomeLayout
 
@@ -71,3 +72,25 @@ class Problem(Protocol):
 
     def show(self, run_dir: Path, *, video: bool, log: Callable) -> dict:
         """`python -m pinojax show RUN`: what the problem shows of a finished run."""
+
+
+def remembers_recent(fn: Callable[[jax.Array], Any], size: int = 16
+                     ) -> Callable[[jax.Array], Any]:
+    """`fn(genes)` that returns a result again when called with the same genes (same values,
+    shape and dtype) as one of its last `size` calls: choosing best/ replays its candidates'
+    episodes, then writing best/ records the chosen one's, and this simulates it once."""
+    recent: dict = {}
+
+    def call(genes):
+        array = np.asarray(genes)
+        key = (array.dtype.str, array.shape, array.tobytes())
+        if key in recent:
+            recent[key] = recent.pop(key)  # now the most recent
+        else:
+            recent[key] = fn(genes)
+            if len(recent) > size:
+                del recent[next(iter(recent))]
+        return recent[key]
+
+    call.__wrapped__ = fn
+    return call

@@ -26,6 +26,7 @@ from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.io import mjcf
+from pinojax.problems.base import remembers_recent
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
 #: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics` holds the
@@ -260,8 +261,8 @@ class CoevolutionProblem:
 
     @functools.cached_property
     def jit_trajectory(self):
-        """`trajectory` jitted once per problem (full episode)."""
-        return jax.jit(self.trajectory)
+        """`trajectory` jitted once per problem (full episode), recent calls remembered."""
+        return remembers_recent(jax.jit(self.trajectory))
 
     def trajectory(self, genes: jax.Array, steps: int | None = None):
         """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""

@@ -30,6 +30,7 @@ from pinojax.config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.io import mjcf
+from pinojax.problems.base import remembers_recent
 from pinojax.robots import PINO26, Layout, Robot, pino
 
 WALKING = len(pino.WALKING_JOINTS)
@@ -230,7 +231,7 @@ class PinoControllerProblem:
 
     @functools.cached_property
     def jit_trajectory(self):
-        return jax.jit(self.trajectory)
+        return remembers_recent(jax.jit(self.trajectory))
 
     @functools.cached_property
     def jit_evaluate(self):
