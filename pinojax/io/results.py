@@ -67,8 +67,7 @@ def create_run_folder(out_dir, config: dict) -> Path:
         out_dir.mkdir(parents=True, exist_ok=True)
         if any(out_dir.iterdir()):
             raise FileExistsError(f"{out_dir} is not empty; choose another --out")
-        (out_dir / "config.json").write_text(json.dumps(
-            {"config": config, "versions": versions()}, indent=2))
+        _write_config(out_dir, config)
     except FileExistsError:
         raise
     except OSError as error:  # no permission, a read-only or virtual file system, a file on the way
@@ -78,12 +77,14 @@ def create_run_folder(out_dir, config: dict) -> Path:
 
 
 def update_config(out_dir, config: dict) -> None:
-    """Rewrite a run folder's config.json after a resume changed a resumable setting (the
-    generations, devices or compaction), so that it says what the run is now doing."""
+    """Rewrite a run folder's config.json on a resume, which may change a resumable setting
+    (the generations, devices or compaction), so that it says what the run is now doing."""
+    _write_config(out_dir, config)
+
+
+def _write_config(out_dir, config: dict) -> None:
+    """config.json: `config` and the versions of the packages running it, written atomically."""
     path = Path(out_dir) / "config.json"
-    saved = json.loads(path.read_text())
-    if saved.get("config") == config:
-        return
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps({"config": config, "versions": versions()}, indent=2))
     os.replace(tmp, path)
