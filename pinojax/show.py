@@ -151,15 +151,14 @@ def write_videos(run: Run, gif: bool = True) -> dict:
     end = video_end_index(run.trajectory["alive"], dt)
     frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][:end], timestep_s=dt,
                                       fps=VIDEO_FPS, track_body=TRACK_BODY)
-    videos = run.folder / "videos"
     with warnings.catch_warnings():
         # imageio runs ffmpeg by fork + exec, with no Python in the child: JAX's warning about
         # forking a multithreaded process does not apply
         warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
-        mp4 = render.write_video(frames, videos / "best.mp4", fps=VIDEO_FPS)
+        mp4 = render.write_video(frames, run.folder / results.VIDEO, fps=VIDEO_FPS)
     out = {"video": str(mp4), "video_frames": len(frames)}
     if gif:  # half size: a few seconds and a few MB even for a 5 s episode
-        out["gif"] = str(render.write_video(frames[:, ::2, ::2], videos / "best.gif",
+        out["gif"] = str(render.write_video(frames[:, ::2, ::2], run.folder / results.GIF,
                                             fps=VIDEO_FPS))
     return out
 
@@ -175,7 +174,7 @@ def write_filmstrip(run: Run, path=None) -> str:
     frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][shown], timestep_s=1.0,
                                       fps=1.0, width=240, height=320, distance_m=2.0,
                                       track_body=TRACK_BODY)
-    path = run.folder / "figures" / "filmstrip.png" if path is None else path
+    path = run.folder / results.FILMSTRIP if path is None else path
     return str(render.filmstrip(frames, path,
                                 num_frames=len(shown),
                                 times_s=run.trajectory["time_s"][shown]))
@@ -192,7 +191,7 @@ def write_joint_plot(run: Run, path=None) -> str:
     return str(plots.plot_joint_angles(
         t["time_s"][walked], t["joint_angles_rad"][walked], BIPED10.joint_names,
         t["foot_force_per_weight"][walked] > CONTACT_FORCE_PER_WEIGHT,
-        run.folder / "figures" / "joints.png" if path is None else path))
+        run.folder / results.JOINTS if path is None else path))
 
 
 # --------------------------------------------------------------------------------------------
@@ -281,7 +280,7 @@ def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dic
 
 
 def _write_report(run: Run, report: dict) -> Path:
-    path = run.best_dir / "replay.json"
+    path = run.best_dir / results.REPLAY
     path.write_text(json.dumps(report, indent=2))
     return path
 
@@ -349,7 +348,7 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
         log(f"wrote {out['filmstrip']}")
         if (run.folder / KNEE / "genome.json").is_file():  # a multi-objective run's knee point
             out["knee_filmstrip"] = write_filmstrip(load_run(run_dir, KNEE),
-                                                    run.folder / "figures" / "knee_filmstrip.png")
+                                                    run.folder / results.KNEE_FILMSTRIP)
             log(f"wrote {out['knee_filmstrip']}")
     except RenderError as error:
         out["render_error"] = str(error)

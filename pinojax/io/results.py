@@ -39,8 +39,12 @@ HISTORY = "history.csv"
 #: What `show` draws of best/ (videos, filmstrips, the joint plot, the C-engine replay). Written
 #: again, best/ may hold another genome, so these go (until `show` draws them again): a folder
 #: never shows a robot that best/ does not hold.
-SHOWN = ("videos/best.mp4", "videos/best.gif", "figures/filmstrip.png",
-         "figures/knee_filmstrip.png", "figures/joints.png", "best/replay.json")
+VIDEO, GIF = "videos/best.mp4", "videos/best.gif"
+FILMSTRIP, KNEE_FILMSTRIP = "figures/filmstrip.png", "figures/knee_filmstrip.png"
+JOINTS = "figures/joints.png"
+REPLAY = "replay.json"
+"""The C-engine replay's report, beside the genome it replays (best/ or front/knee/)."""
+SHOWN = (VIDEO, GIF, FILMSTRIP, KNEE_FILMSTRIP, JOINTS, f"best/{REPLAY}")
 
 
 def versions() -> dict:

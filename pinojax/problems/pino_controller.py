@@ -29,7 +29,7 @@ from pinojax import objectives, rollout
 from pinojax.config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
 from pinojax.genome import GenomeLayout, Segment
-from pinojax.io import mjcf
+from pinojax.io import mjcf, results
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import PINO26, Layout, Robot, pino
 
@@ -306,13 +306,13 @@ class PinoControllerProblem:
             frames = render.render_trajectory(self.mj_model, qpos[shown], timestep_s=1.0, fps=1.0,
                                               width=240, height=320, distance_m=1.6,
                                               track_body="pelvis")
-            out["filmstrip"] = str(render.filmstrip(frames, run_dir / "figures" / "filmstrip.png",
+            out["filmstrip"] = str(render.filmstrip(frames, run_dir / results.FILMSTRIP,
                                                     num_frames=len(shown), times_s=time_s[shown]))
             log(f"wrote {out['filmstrip']}")
             if video:
                 frames = render.render_trajectory(self.mj_model, qpos, timestep_s=self.sim.control_dt_s,
                                                   fps=30.0, track_body="pelvis", distance_m=1.6)
-                out["video"] = str(render.write_video(frames, run_dir / "videos" / "best.mp4"))
+                out["video"] = str(render.write_video(frames, run_dir / results.VIDEO))
                 log(f"wrote {out['video']}")
         except render.RenderError as error:
             log(f"skipped the video and filmstrip: {error}")
