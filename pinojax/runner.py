@@ -289,7 +289,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
                 f"generations 0-{start - 1} is lost, it restarts at generation {start}")
         log(f"resuming {out_dir} at generation {start} of {config.generations}")
         if primary:
-            results.update_config(out_dir, config.to_dict())
+            results.write_config(out_dir, config.to_dict())
         state = place(state, sharding)
     elif checkpointer is not None:  # a folder without checkpoints, started over
         start, history = 0, []

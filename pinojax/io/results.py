@@ -71,7 +71,7 @@ def create_run_folder(out_dir, config: dict) -> Path:
         out_dir.mkdir(parents=True, exist_ok=True)
         if any(out_dir.iterdir()):
             raise FileExistsError(f"{out_dir} is not empty; choose another --out")
-        _write_config(out_dir, config)
+        write_config(out_dir, config)
     except FileExistsError:
         raise
     except OSError as error:  # no permission, a read-only or virtual file system, a file on the way
@@ -80,14 +80,10 @@ def create_run_folder(out_dir, config: dict) -> Path:
     return out_dir
 
 
-def update_config(out_dir, config: dict) -> None:
-    """Rewrite a run folder's config.json on a resume, which may change a resumable setting
-    (the generations, devices or compaction), so that it says what the run is now doing."""
-    _write_config(out_dir, config)
-
-
-def _write_config(out_dir, config: dict) -> None:
-    """config.json: `config` and the versions of the packages running it, written atomically."""
+def write_config(out_dir, config: dict) -> None:
+    """config.json: `config` and the versions of the packages running it, written atomically.
+    A resume writes it again, since it may change a resumable setting (the generations, devices
+    or compaction): the file says what the run is now doing."""
     path = Path(out_dir) / "config.json"
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps({"config": config, "versions": versions()}, indent=2))
