@@ -95,7 +95,14 @@ def native_metrics_start(data: mujoco.MjData, layout: Layout) -> dict:
             "stalled": False, "diverged": False, "alive": True,
             "stall_anchor_m": com[:2].copy(), "stall_anchor_s": 0.0,
             "com_upright_m": com.copy(), "time_upright_s": 0.0, "upright": True,
-            "com_height_min_m": float(com[2]), "step_counter": gait.start_counter()}
+            "com_height_min_m": float(com[2]), "step_counter": gait.start_counter(),
+            **dict.fromkeys(_EFFORT + _EXTREMES, 0.0)}
+
+
+#: Accumulated effort of an episode (as `rollout.EpisodeMetrics`): sums of the physics steps.
+_EFFORT = ("torque_integral_nms", "energy_j", "angular_velocity_integral_rad")
+#: ... and its extremes.
+_EXTREMES = ("power_max_w", "foot_lift_max_m", "tilt_max_deg")
 
 
 def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout):
@@ -105,13 +112,15 @@ def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
 
 
 def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjData,
-                          layout: Layout, sim: SimConfig) -> dict:
+                          layout: Layout, sim: SimConfig,
+                          effort: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> dict:
     """The metrics after one control step (a new dict): the rules of `rollout.control_step`.
 
     The stall clock restarts whenever the centre of mass has moved more than
     `sim.stall_distance_m` from its anchor; a robot stalls when it has not for
     `sim.stall_time_s`. Metrics count only while alive and not diverged; a fall wins over a
-    stall in the same step.
+    stall in the same step. `effort` is the control step's (integral of sum |tau| [N*m*s],
+    mechanical energy [J], peak power [W]) over its physics steps.
     """
     fell, diverged = native_health(model, data, layout, sim)
     com = data.subtree_com[layout.root_body].copy()
@@ -126,9 +135,22 @@ def native_metrics_update(metrics: dict, model: mujoco.MjModel, data: mujoco.MjD
     upright = metrics["upright"] and bool(gait.is_upright(
         tilt, com[2], metrics["com_start_m"][2], sim))
     counter = metrics["step_counter"]
+    feet = native_foot_heights(model, data, layout)
     if count:
-        counter = _count_steps(counter, native_foot_heights(model, data, layout), sim)
-    return {
+        counter = _count_steps(counter, feet, sim)
+    angular_speed = float(np.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6]))
+    torque_integral, energy, power_max = effort
+    if count:
+        sums = {"torque_integral_nms": metrics["torque_integral_nms"] + torque_integral,
+                "energy_j": metrics["energy_j"] + energy,
+                "angular_velocity_integral_rad": metrics["angular_velocity_integral_rad"]
+                + angular_speed * sim.control_dt_s,
+                "power_max_w": max(metrics["power_max_w"], power_max),
+                "foot_lift_max_m": max(metrics["foot_lift_max_m"], float(feet.max())),
+                "tilt_max_deg": max(metrics["tilt_max_deg"], tilt)}
+    else:
+        sums = {k: metrics[k] for k in _EFFORT + _EXTREMES}
+    return {**sums,
         "com_start_m": metrics["com_start_m"],
         "com_end_m": com if count else metrics["com_end_m"],
         "time_alive_s": time_s if count else metrics["time_alive_s"],
@@ -165,13 +187,12 @@ def native_summary(metrics: dict, sim: SimConfig) -> dict:
 
 
 def native_episode_metrics(metrics: dict):
-    """The fields of `rollout.EpisodeMetrics` that `gait.walks` and the objectives read, from
-    the native metrics dict (the others are zero)."""
-    zero = np.zeros(())
+    """`rollout.EpisodeMetrics` of the native metrics dict (what `gait.walks` and every
+    objective read)."""
+    effort = {k: np.asarray(metrics[k]) for k in _EFFORT + _EXTREMES}
     return EpisodeMetrics(
         com_start_m=np.asarray(metrics["com_start_m"]), com_end_m=np.asarray(metrics["com_end_m"]),
-        torque_integral_nms=zero, angular_velocity_integral_rad=zero, foot_lift_max_m=zero,
-        power_max_w=zero, energy_j=zero, tilt_max_deg=zero,
+        **effort,
         time_alive_s=np.asarray(metrics["time_alive_s"]),
         com_upright_m=np.asarray(metrics["com_upright_m"]),
         time_upright_s=np.asarray(metrics["time_upright_s"]),
@@ -212,10 +233,15 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
             time_s=jnp.asarray(data.time))
         state, torque = _policy(controller, params, state, obs, sim.control_dt_s, kp, kd,
                                 torque_limit)
-        data.ctrl[:] = np.asarray(torque)
+        torque = np.asarray(torque)
+        data.ctrl[:] = torque
+        effort = np.zeros(3)  # torque integral, energy, peak power of this control step
         for _ in range(sim.control_every):
             mujoco.mj_step(model, data)
-        metrics = native_metrics_update(metrics, model, data, layout, sim)
+            power = float(np.sum(np.abs(torque * data.qvel[layout.joint_dof])))
+            effort += (np.sum(np.abs(torque)) * sim.timestep_s, power * sim.timestep_s, 0.0)
+            effort[2] = max(effort[2], power)
+        metrics = native_metrics_update(metrics, model, data, layout, sim, tuple(effort))
         record["time_s"].append(data.time)
         record["qpos"].append(data.qpos.copy())
         record["joint_angles_rad"].append(data.qpos[layout.joint_qpos].copy())
