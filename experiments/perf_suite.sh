@@ -28,12 +28,14 @@
 #           8, 100 and 1000 and as recorded, float32, without and with the deterministic flag;
 # together  five runs at once, sharing the GPU, each until $STOP_AT seconds: the GA at
 #           population 100 for 300 generations (`ga`), and experiment C's calculations 1
-#           (movability, efficiency) and 2 (movability, stability) with VEGA and with NSGA-II
+#           (walk_distance, efficiency) and 2 (walk_distance, stability: movability that
+#           credits walking, experiments/multiobjective.py's default) with VEGA and with NSGA-II
 #           (`c1_vega`, `c1_nsga2`, `c2_vega`, `c2_nsga2`; population 100, --seeds 2). Each run
 #           continues from /tmp/<name>_run when a warm machine still has it, else from
 #           $RESUME_DIR/<name>.tgz when given; each is packed into OUT_DIR/<name>.tgz. With
 #           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
-#           paper; the comparison with the hand-designed gait after it stops), into pino.tgz.
+#           paper --seeds 4; the comparison with the hand-designed gait after it stops), into
+#           pino.tgz.
 # pino      experiment A alone, as in `together` (the GPU to itself).
 # levers    batch compaction: the benchmark at 1000 and 3200 robots with falls and stalls on
 #           (an evolved population of 100 with a few walkers, repeated; 5 s episodes), without
@@ -121,7 +123,7 @@ pino_run() {  # experiment A at table 1 (population 100, 300 generations, 10 s) 
   if [ -f "$run/config.json" ]; then args=(--resume "$run")
   elif [ -n "${RESUME_DIR:-}" ] && [ -f "$RESUME_DIR/pino.tgz" ]; then
     mkdir -p "$run" && tar xzf "$RESUME_DIR/pino.tgz" -C "$run"; args=(--resume "$run")
-  else args=(--preset paper --out "$run"); fi
+  else args=(--preset paper --seeds 4 --compaction 1 --out "$run"); fi
   local limit=$(( ${STOP_AT:-500} - SECONDS ))
   echo "== pino: pino_controller.py ${args[*]} for at most $limit s"
   XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 120 "$limit" $py \
@@ -183,13 +185,13 @@ for part in "$@"; do
       ;;
     together)
       together_run ga --pop 100 --no-render &
-      together_run c1_vega --no-render --pop 100 --seeds 2 --objectives movability,efficiency \
+      together_run c1_vega --no-render --pop 100 --seeds 2 --objectives walk_distance,efficiency \
         --algorithm vega &
-      together_run c1_nsga2 --no-render --pop 100 --seeds 2 --objectives movability,efficiency \
+      together_run c1_nsga2 --no-render --pop 100 --seeds 2 --objectives walk_distance,efficiency \
         --algorithm nsga2 &
-      together_run c2_vega --no-render --pop 100 --seeds 2 --objectives movability,stability \
+      together_run c2_vega --no-render --pop 100 --seeds 2 --objectives walk_distance,stability \
         --algorithm vega &
-      together_run c2_nsga2 --no-render --pop 100 --seeds 2 --objectives movability,stability \
+      together_run c2_nsga2 --no-render --pop 100 --seeds 2 --objectives walk_distance,stability \
         --algorithm nsga2 &
       pino_run &
       wait

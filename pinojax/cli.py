@@ -179,11 +179,16 @@ def init_distributed(coordinator: str | None = None, num_processes: int | None =
 
 
 def parse_coevolve(argv) -> Coevolve:
-    """The coevolve command line: --preset NAME picks the config, the other flags change it."""
+    """The coevolve command line: --preset NAME picks the config (of the problem --problem
+    names, `pinojax.problems.presets`), the other flags change it."""
+    from pinojax import problems
+
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--preset", default="default")
+    pre.add_argument("--problem", default=RunConfig().problem)
     known, _ = pre.parse_known_args(argv)
-    default = Coevolve(config=PRESETS.get(known.preset, PRESETS["default"]))
+    named = problems.presets(known.problem)
+    default = Coevolve(config=named.get(known.preset, named["default"]))
     return parse(Coevolve, argv, default=default, prog="coevolve")
 
 
@@ -302,6 +307,7 @@ def coevolve_main(argv=None) -> int:
 
 
 def _print_summary(folder: Path) -> None:
+    from pinojax import problems
     from pinojax.io import results
 
     best = results.load_best(folder)
@@ -312,9 +318,16 @@ def _print_summary(folder: Path) -> None:
         walkers = ""
         if rows and "walks" in rows[0]:
             walkers = f", {sum(row['walks'] == 'True' for row in rows)} of them walk"
-        print(f"final front: {len(rows)} non-dominated genomes{walkers} ({front})")
-    if "episode" not in best:  # a problem other than a robot's: its best score
-        print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
+        print(f"final front: {len(rows)} distinct non-dominated designs{walkers} ({front})")
+    problem = problems.make(RunConfig.load(folder))
+    if hasattr(problem, "summary_lines"):
+        lines = problem.summary_lines(best)
+    elif "episode" not in best:  # a problem other than a robot's: its best score
+        lines = [f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})"]
+    else:
+        lines = None
+    if lines is not None:
+        print("\n".join(lines))
         print(f"results in {folder}")
         return
     body = "".join(f"{k} {v:.4f} m, " for k, v in best.get("lengths_m", {}).items())

@@ -103,9 +103,19 @@ class SimConfig:
     """Earliest time of the push, as a fraction of the episode."""
     push_latest_fraction: float = 0.8
     """Latest time of the push, as a fraction of the episode."""
+    friction_scale_min: float = 1.0
+    """During evolution every robot's floor friction is scaled by a uniform random factor
+    between this and `friction_scale_max` (1, 1: the robot's own friction). Experiment A
+    varies it; the co-evolution problem does not (it refuses another range)."""
+    friction_scale_max: float = 1.0
+    """The largest factor on the floor friction during evolution (see friction_scale_min)."""
     walk_pace_m_s: float = 0.1
     """The walk objective credits forward distance up to this mean speed over the episode
-    [m/s]: a faster gait scores no more, so lasting the episode is what pays."""
+    [m/s]: a faster gait scores no more, so lasting the episode is what pays. pino_walk
+    credits a second of walking for each pace x 1 s walked forward while upright."""
+    walk_step_credit_s: float = 1.0
+    """pino_walk: each alternating step credits at most this much time walked [s] (a robot
+    that moves forward without lifting its feet is not walking)."""
     compaction: int = 0
     """Stages of batch compaction in a population's rollout: once at most a quarter of the
     batch is still running, those robots go on alone in a batch of a quarter the size (then a
@@ -119,6 +129,9 @@ class SimConfig:
             raise ValueError(f"unknown integrator {self.integrator!r}; choose one of "
                              f"{', '.join(INTEGRATORS)}")
         check_ranges(self, SIM_RANGES)
+        if self.friction_scale_min > self.friction_scale_max:
+            raise ValueError(f"friction_scale_min ({self.friction_scale_min}) is above "
+                             f"friction_scale_max ({self.friction_scale_max})")
         if self.push_earliest_fraction > self.push_latest_fraction:
             raise ValueError(f"push_earliest_fraction ({self.push_earliest_fraction}) is after "
                              f"push_latest_fraction ({self.push_latest_fraction})")
@@ -129,9 +142,13 @@ class SimConfig:
 
     def fingerprint(self) -> dict:
         """The settings a checkpoint must share to be resumed: all but `compaction`, which
-        changes how the rollout is batched, not the episode."""
+        changes how the rollout is batched, not the episode, and those of `_ADDED_LATER` at
+        their default (so folders saved before they existed still resume)."""
         out = dataclasses.asdict(self)
         del out["compaction"]
+        for name in _ADDED_LATER:
+            if out[name] == _SIM_DEFAULTS[name]:
+                del out[name]
         return out
 
     def compaction_sizes(self, population_size: int) -> tuple[int, ...]:
@@ -163,6 +180,10 @@ class SimConfig:
         return self.num_chunks * self.control_steps_per_chunk
 
 
+#: SimConfig fields added after run folders had been saved without them.
+_ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max")
+_SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
+
 SIM_RANGES = {
     "timestep_s": (1e-6, 0.1), "episode_s": (1e-3, 3600.0), "control_every": (1, 1000),
     "chunk_s": (1e-6, 3600.0), "solver_iterations": (1, 1000), "compaction": (0, 8),
@@ -174,6 +195,8 @@ SIM_RANGES = {
     "walk_min_steps": (0, 10**6), "walk_min_speed_m_s": (-10.0, 10.0),
     "push_max_m_s": (0.0, 10.0), "push_earliest_fraction": (0.0, 1.0),
     "push_latest_fraction": (0.0, 1.0), "walk_pace_m_s": (1e-6, 100.0),
+    "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
+    "friction_scale_max": (0.01, 100.0),
 }
 """The closed range every numeric SimConfig field must lie in (finite, physically sane, and
 countable by the rollout's int32 counters)."""

@@ -67,3 +67,20 @@ def walks(metrics, sim: SimConfig):
     upright = metrics.time_upright_s >= metrics.time_alive_s
     fast = metrics.forward_m >= sim.walk_min_speed_m_s * metrics.time_alive_s
     return whole & upright & (metrics.steps >= sim.walk_min_steps) & fast
+
+
+#: How an episode ended, as pareto.csv's `gait` column says it (`classify`).
+GAIT_CLASSES = ("walks", "falls", "stands still", "moves")
+
+
+def classify(metrics, sim: SimConfig, still_m: float = 0.05):
+    """Each episode's gait class (host side, a NumPy array of `GAIT_CLASSES`): "walks"
+    (`walks`), else "falls", else "stands still" when its centre of mass moved less than
+    `still_m` [m], else "moves" (it lasted without walking)."""
+    import numpy as np
+
+    walking = np.asarray(walks(metrics, sim))
+    fell = np.asarray(metrics.fell)
+    still = np.asarray(metrics.distance_m) < still_m
+    return np.where(walking, "walks", np.where(fell, "falls",
+                                               np.where(still, "stands still", "moves")))

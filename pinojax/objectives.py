@@ -48,6 +48,16 @@ def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     return credited * (m.time_upright_s / episode_s) ** 2
 
 
+def walk_distance(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """Movability that credits walking (experiment C's default): the `walk` objective without
+    its cap, forward_upright x (time upright / episode)^2 [m]. A fall adds nothing and a robot
+    that falls halfway scores a quarter of its distance, as in `walk`; a faster walk scores
+    more, so that the walkers of a front differ in movability and trade it against efficiency
+    or stability (under `walk` every walker at the pace would tie)."""
+    episode_s = sim.control_steps * sim.control_dt_s
+    return m.forward_upright_m * (m.time_upright_s / episode_s) ** 2
+
+
 def efficiency(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """Eq. 12: 1 / (1 + integral of sum_i |tau_i| dt)."""
     return 1.0 / (1.0 + m.torque_integral_nms)
@@ -59,14 +69,51 @@ def stability(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
 
 
 def pino(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
-    """Eq. 2, the PINO walking score: 800 - 1000 h_foot - 5 P_max - 0.1 E - 0.8 neck + 5 t."""
+    """Eq. 2 as first read: 800 - 1000 h_foot - 5 P_max - 0.1 E - 0.8 neck + 5 t, with
+    energy_max the peak mechanical power [W] and time the time alive [s] (a robot that stands
+    still until the stall rule ends its episode earns it too)."""
     return (800.0 - 1000.0 * m.foot_lift_max_m - 5.0 * m.power_max_w - 0.1 * m.energy_j
             - 0.8 * m.tilt_max_deg + 5.0 * m.time_alive_s)
 
 
+def time_walked_s(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """Eq. 2's "time for which PINO can walk" [s]: the time upright, credited only as far as
+    the robot walked,
+
+        min(time upright, forward_upright / pace, steps x step credit),
+
+    so a robot earns a second for each `sim.walk_pace_m_s` x 1 s its centre of mass moved
+    forward while upright, and for each of its alternating steps (`pinojax.gait`) at most
+    `sim.walk_step_credit_s`. Standing still earns 0, walking back 0, sliding forward without
+    lifting a foot 0."""
+    progress = jnp.maximum(m.forward_upright_m, 0.0) / sim.walk_pace_m_s
+    stepping = m.steps * sim.walk_step_credit_s
+    return jnp.minimum(jnp.minimum(m.time_upright_s, progress), stepping)
+
+
+def pino_walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """Eq. 2 read so that walking earns its time term (experiment A's default):
+
+        800 - 1000 h_foot - 5 e_max - 0.1 E - 0.8 neck + 5 t_walk
+
+    h_foot: highest foot lift [m]; E: mechanical energy sum_i |tau_i qdot_i| integrated [J];
+    neck: largest head tilt from vertical [deg]; t_walk: `time_walked_s`; e_max: the largest
+    energy of one physics step [J] (peak power x timestep), so that eq. 2's energy_max and
+    energy_sum are the maximum and the sum of one series, "the energy of robot" per step.
+    Measured (experiments/PINO.md): read as eq. 2 is in `pino`, a robot that stands still
+    scores about 848 and every walker found peaks at 5-30 W (25-150 points), so standing
+    wins; read here, a walker that lifts its feet 6 mm and tilts its head 3 deg for 10 s
+    scores about 840 and standing still about 798.
+    """
+    energy_max_j = m.power_max_w * sim.timestep_s
+    return (800.0 - 1000.0 * m.foot_lift_max_m - 5.0 * energy_max_j - 0.1 * m.energy_j
+            - 0.8 * m.tilt_max_deg + 5.0 * time_walked_s(m, sim))
+
+
 REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
-    "walk": walk, "distance": distance, "movability": distance, "forward": forward, "efficiency": efficiency,
-    "stability": stability, "pino": pino,
+    "walk": walk, "walk_distance": walk_distance, "distance": distance, "movability": distance,
+    "forward": forward, "efficiency": efficiency,
+    "stability": stability, "pino": pino, "pino_walk": pino_walk,
 }
 
 

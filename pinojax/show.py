@@ -316,9 +316,6 @@ def format_report(report: dict) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-KNEE = "front/knee"
-
-
 def show(run_dir, *, video: bool = True, log=print) -> dict:
     """Write the video, filmstrip and joint plot of a run's best robot and replay it natively.
 
@@ -346,10 +343,11 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
             log(f"wrote {out['video']} ({out['video_frames']} frames at {VIDEO_FPS:g} fps)")
         out["filmstrip"] = write_filmstrip(run)
         log(f"wrote {out['filmstrip']}")
-        if (run.folder / KNEE / "genome.json").is_file():  # a multi-objective run's knee point
-            out["knee_filmstrip"] = write_filmstrip(load_run(run_dir, KNEE),
-                                                    run.folder / results.KNEE_FILMSTRIP)
-            log(f"wrote {out['knee_filmstrip']}")
+        for member, figure in results.FRONT_ENDS.items():  # a multi-objective run's front
+            if (run.folder / member / "genome.json").is_file():
+                name = Path(figure).stem
+                out[name] = write_filmstrip(load_run(run_dir, member), run.folder / figure)
+                log(f"wrote {out[name]}")
     except RenderError as error:
         out["render_error"] = str(error)
         log(f"skipped the video and filmstrip: {error}")
@@ -359,4 +357,11 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
     out["replay_path"] = str(_write_report(run, report))
     out["replay"] = report
     log(format_report(report))
+    members = sorted(p.parent.name for p in run.folder.glob("front/member-*/genome.json"))
+    if members:  # the front's walkers, replayed in the C engine too
+        walks = [replay_report(run_dir, best_dir=f"front/{m}")["native"]["walks"]
+                 for m in members]
+        out["front_walkers_native"] = int(sum(walks))
+        log(f"front: {len(members)} members walk in MJX, {sum(walks)} of them in the C engine "
+            f"(front/member-*/{results.REPLAY})")
     return out

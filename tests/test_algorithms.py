@@ -209,3 +209,30 @@ def test_seeds_run_independently_in_one_program():
         assert float(metrics["fitness/mean"][0]) != float(metrics["fitness/mean"][1])
     np.testing.assert_allclose(np.asarray(states.population[0]), np.asarray(single.population),
                                rtol=1e-9)
+
+
+@pytest.mark.parametrize("algorithm", ["vega", "nsga2"])
+def test_a_front_holds_each_design_once(algorithm):
+    """With neither crossover nor mutation every child copies a parent, so the population
+    fills with repeats of a few designs: the front an algorithm keeps holds each design once,
+    the history's front size counts designs, and NSGA-II's parents stay the 16 distinct
+    designs it started from (copies rank after every distinct design)."""
+    ga = GAConfig(population_size=16, algorithm=algorithm, crossover_rate=0.0,
+                  mutation_rate=0.0)
+    state, log = jax.device_get(jax.jit(evolve.make_evolve(ZDT1(), 8))(jax.random.key(1), ga))
+    assert len({tuple(g) for g in state.population}) < 16  # repeats did arise
+    genomes, fitness = algorithms.get(algorithm).front(state.archive)
+    assert len(genomes) >= 1 and len({tuple(g) for g in genomes}) == len(genomes)
+    assert np.all(np.asarray(non_dominated_mask(jnp.asarray(fitness))))
+    last = int(np.asarray(log["pareto/front_size"])[-1])
+    assert last == len(genomes)
+    if algorithm == "nsga2":  # 16 distinct designs from the start, all kept as parents
+        assert len({tuple(g) for g in state.archive["genomes"]}) == 16
+
+
+def test_first_occurrences_keeps_each_row_once():
+    from pinojax.ga.pareto import first_occurrences
+
+    genomes = jnp.asarray([[0.1, 0.2], [0.3, 0.4], [0.1, 0.2], [0.5, 0.5], [0.3, 0.4]])
+    np.testing.assert_array_equal(np.asarray(first_occurrences(genomes)),
+                                  [True, True, False, True, False])

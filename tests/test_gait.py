@@ -100,3 +100,29 @@ def test_walks_is_elementwise_over_a_population():
     (10.0, 0.5, True), (31.0, 0.5, False), (10.0, 0.3, False)])
 def test_upright(tilt, height, upright):
     assert bool(gait.is_upright(tilt, height, 0.5, SIM)) is upright
+
+
+def test_gait_classes_of_walking_falling_standing_and_moving():
+    """pareto.csv's gait column: the walker walks; the same episode ending in a fall falls;
+    a robot that lasts but moves its centre of mass 3 cm stands still; one that lasts and
+    moves 20 cm without steps moves."""
+    episodes = [walker(), walker(fell=np.asarray(True), time_alive_s=np.asarray(3.0)),
+                walker(com_end_m=np.array([0.03, 0.0, 0.5]), steps=np.asarray(0)),
+                walker(com_end_m=np.array([0.2, 0.0, 0.5]), steps=np.asarray(0))]
+    batch = EpisodeMetrics(**{f.name: np.stack([getattr(e, f.name) for e in episodes])
+                              for f in dataclasses.fields(EpisodeMetrics)})
+    assert gait.classify(batch, SIM).tolist() == ["walks", "falls", "stands still", "moves"]
+
+
+@pytest.mark.parametrize("changes, movability", [
+    ({}, 0.3),                                                          # a whole walk: 0.3 m
+    ({"com_upright_m": np.array([0.8, 0.0, 0.5])}, 0.8),                # no cap on a fast walk
+    ({"time_upright_s": np.asarray(2.5), "fell": np.asarray(True)}, 0.3 / 4),  # half: a quarter
+    ({"com_upright_m": np.array([-0.2, 0.0, 0.5])}, -0.2),              # backwards: negative
+])
+def test_walking_movability(changes, movability):
+    """Experiment C's default movability (`walk_distance`): the forward distance until the
+    robot was last upright times the squared share of the 5-s episode it was upright."""
+    from pinojax import objectives
+
+    assert float(objectives.walk_distance(walker(**changes), SIM)) == pytest.approx(movability)

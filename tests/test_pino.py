@@ -46,7 +46,8 @@ def flight(problem):
     (eq. 1 with zero amplitudes). One program for every test here: compiling it takes most
     of this file's time."""
     layout, sim, controller = problem.layout, problem.sim, problem.controller
-    params = pc.decode(jnp.asarray(pc.encode(pc.hand_designed_params()), jnp.float64))
+    params = pc.decode_paper(jnp.asarray(pc.encode_paper(pc.hand_designed_params()),
+                                         jnp.float64))
     params = dataclasses.replace(params, sin_gain_rad_s=jnp.zeros(10),
                                  cos_gain_rad_s=jnp.zeros(10))
     initial = rollout.InitialState(jnp.asarray(problem.posture_rad), jnp.zeros(2))
@@ -85,7 +86,7 @@ def test_mjx_steps_the_humanoid_like_the_c_engine(problem, flight):
     native_model = rollout.with_options(mj_model, sim)
     data = replay.initial_state_native(native_model, layout, posture, np.zeros(2),
                                        sim.initial_penetration_m)
-    start_qpos, _, qpos = flight(
+    start_qpos, metrics, qpos = flight(
         jnp.asarray(data.qpos), jnp.asarray(data.qvel), jnp.asarray(mj_model.opt.gravity),
         jnp.asarray(mj_model.dof_damping), jnp.asarray(kp), jnp.asarray(kd), jnp.asarray(limit))
     np.testing.assert_allclose(np.asarray(start_qpos), data.qpos, atol=1e-12)
@@ -99,15 +100,27 @@ def test_mjx_steps_the_humanoid_like_the_c_engine(problem, flight):
     assert error < 1e-6, error
     assert np.abs(np.array(native)[-1] - native[0]).max() > 1e-5  # it did settle, not freeze
 
+    # The C engine's replay accumulates eq. 2's terms by the rollout's rules
+    params = pc.decode_paper(jnp.zeros(pc.PAPER_LAYOUT.size, jnp.float64) + 0.5)
+    _, replayed = replay.native_episode(mj_model, layout, sim, problem.controller, params,
+                                        posture, np.zeros(2), kp=kp, kd=kd,
+                                        torque_limit=limit, steps=STEPS)
+    for name in ("torque_integral_nms", "energy_j", "power_max_w", "tilt_max_deg",
+                 "foot_lift_max_m", "angular_velocity_integral_rad"):
+        mjx_value = float(getattr(metrics, name))
+        assert replayed[name] == pytest.approx(mjx_value, rel=1e-5, abs=1e-9), name
+    assert float(metrics.energy_j) > 1e-4 and float(metrics.torque_integral_nms) > 0.1
 
-def test_eq1_moves_the_ten_walking_joints_and_holds_the_others(problem):
+
+def test_eq1_moves_the_ten_walking_joints_and_holds_the_others():
     """A hand-written gait that moves every walking joint, 0.5 s in the C engine with the JAX
-    controller: each walking joint moves by more than 0.05 rad; the held joints stay within
-    1e-3 rad (their PD holds them against the moving legs and torso: 0.6 mrad at most, a hip
-    yaw, measured)."""
+    controller of the paper's gait (applied at once): each walking joint moves by more than
+    0.05 rad; the held joints stay within 1e-3 rad (their PD holds them against the moving
+    legs and torso)."""
+    problem = pc.problem_for(SIM, ("pino",), "paper")
     gains = problem.pd_gains
     params = jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float64), pc.hand_designed_params(
-        step_hz=1.0, sway_rad=0.08, stride_rad=0.15, knee_rad=0.15))
+        step_hz=1.0, sway_rad=0.08, stride_rad=0.15, lift_rad=0.15))
     record, metrics = replay.native_episode(
         problem.mj_model, problem.layout, SIM, problem.controller, params, problem.posture_rad,
         np.zeros(2), kp=np.asarray(gains["kp"]), kd=np.asarray(gains["kd"]),
@@ -126,13 +139,16 @@ def test_eq1_moves_the_ten_walking_joints_and_holds_the_others(problem):
 
 
 def test_the_genome_round_trips_and_eq1_integrates_in_closed_form():
-    params = pc.hand_designed_params(step_hz=1.25, stride_phase_rad=np.pi)
-    back = pc.decode(jnp.asarray(pc.encode(params), jnp.float64))
-    for field in dataclasses.fields(params):
-        np.testing.assert_allclose(np.asarray(getattr(back, field.name)),
-                                   np.asarray(getattr(params, field.name)), atol=1e-12)
-    # theta(t) - theta(0) equals the numerical integral of the target velocity
     from pinojax.control import sinusoid
+
+    params = pc.hand_designed_params(step_hz=1.25, lift_rad=0.1, stride_phase_rad=np.pi)
+    back = pc.decode_paper(jnp.asarray(pc.encode_paper(params), jnp.float64))
+    times = jnp.linspace(0.0, 2.0, 41)
+    angles = jax.vmap(lambda t: sinusoid.oscillation(params, t))(times)
+    np.testing.assert_allclose(jax.vmap(lambda t: sinusoid.oscillation(back, t))(times), angles,
+                               atol=1e-12)
+    assert float(back.frequency_rad_s) == pytest.approx(2 * np.pi * 1.25)
+    # theta(t) - theta(0) equals the numerical integral of the target velocity
     t = np.linspace(0.0, 2.0, 20001)
     velocity = np.array([np.asarray(sinusoid.target_velocity(params, s)) for s in t[::100]])
     angle = np.asarray(sinusoid.target_angle(params, jnp.zeros(10), 2.0))
@@ -242,3 +258,175 @@ def test_each_term_of_eq2(term, value, change):
     sim = SimConfig(episode_s=10.0)
     assert float(objectives.pino(_metrics(), sim)) == pytest.approx(800.0)
     assert float(objectives.pino(_metrics(**{term: value}), sim)) == pytest.approx(800 + change)
+
+
+# -- the symmetric gait, the target law and pino_walk --------------------------------------------
+
+
+def _index(name):
+    return pino.WALKING_JOINTS.index(name)
+
+
+def test_the_symmetric_gait_mirrors_the_left_leg_half_a_period_later_with_flat_soles():
+    """Five random symmetric genomes (float64), at 50 times: every joint's eq. 1 oscillation
+    (angle and velocity) is its weighted sum of the sway, swing and lift; the right hip pitch
+    and knee move as the left ones half a period later, both hip rolls together; the ankles
+    cancel hip pitch + knee and the hip roll, so the soles stay parallel to the pelvis; and
+    the genes round-trip."""
+    from pinojax.control import sinusoid
+
+    with jax.enable_x64(True):
+        genomes = jax.random.uniform(jax.random.key(3), (5, pc.SYMMETRIC_LAYOUT.size),
+                                     jnp.float64)
+        for genes in genomes:
+            coordinates, joints = pc.symmetric_coordinates(genes), pc.decode_symmetric(genes)
+            period = 2 * np.pi / float(coordinates.frequency_rad_s)
+            t = jnp.linspace(0.0, 2.0, 50)
+            swing = jax.vmap(lambda s: sinusoid.oscillation(coordinates, s))(t)     # (50, 3)
+            angle = jax.vmap(lambda s: sinusoid.oscillation(joints, s))(t)          # (50, 10)
+            later = jax.vmap(lambda s: sinusoid.oscillation(joints, s))(t + period / 2)
+            np.testing.assert_allclose(angle, swing @ pc.COORDINATE_WEIGHTS.T, atol=1e-12)
+            velocity = jax.vmap(lambda s: sinusoid.target_velocity(joints, s))(t)
+            np.testing.assert_allclose(
+                velocity, jax.vmap(lambda s: sinusoid.target_velocity(coordinates, s))(t)
+                @ pc.COORDINATE_WEIGHTS.T, atol=1e-10)
+            for joint in ("hip_pitch", "knee"):
+                np.testing.assert_allclose(angle[:, _index(f"r_{joint}")],
+                                           later[:, _index(f"l_{joint}")], atol=1e-12)
+            for side in "lr":
+                np.testing.assert_allclose(angle[:, _index(f"{side}_hip_roll")],
+                                           angle[:, _index("l_hip_roll")], atol=1e-12)
+                np.testing.assert_allclose(
+                    angle[:, _index(f"{side}_ankle_pitch")],
+                    -(angle[:, _index(f"{side}_hip_pitch")] + angle[:, _index(f"{side}_knee")]),
+                    atol=1e-12)
+                np.testing.assert_allclose(angle[:, _index(f"{side}_ankle_roll")],
+                                           -angle[:, _index(f"{side}_hip_roll")], atol=1e-12)
+            assert np.ptp(np.asarray(angle)) > 0.01  # they do move
+            np.testing.assert_allclose(pc.encode_symmetric(coordinates), genes, atol=1e-12)
+
+
+def test_the_target_is_faded_in_from_the_posture_and_centred_on_it():
+    """The symmetric gait's controller: the target at t = 0 is the posture exactly, at half
+    the fade-in the posture plus half the oscillation, after it the whole oscillation (each
+    clipped to the joint's range); the paper's gait integrates eq. 1 from the posture at once."""
+    from pinojax.control import sinusoid
+
+    genes = jnp.full(pc.SYMMETRIC_LAYOUT.size, 0.8)
+    params = pc.decode_symmetric(genes)
+    posture = PINO26.spec.initial_posture_rad()
+    walking = np.array([pino.JOINT_NAMES.index(n) for n in pino.WALKING_JOINTS])
+    low, high = (np.array([pino.JOINT_RANGE_RAD[j][k] for j in walking]) for k in (0, 1))
+
+    def target(controller, t):
+        obs = replay.Observation(
+            joint_angles_rad=jnp.zeros(26), joint_velocities_rad_s=jnp.zeros(26),
+            foot_force_per_weight=jnp.zeros(2), trunk_pitch_rad=jnp.zeros(()),
+            trunk_roll_rad=jnp.zeros(()), time_s=jnp.asarray(t))
+        return np.asarray(controller.step(params, controller.init(params), obs, 1e-3)[1])
+
+    fade = pc.FADE_IN_S
+    symmetric = pc.PinoControllerProblem(SIM, ("pino_walk",), "symmetric").controller
+    np.testing.assert_allclose(target(symmetric, 0.0), posture, atol=1e-6)
+    for t, share in ((fade / 2, 0.5), (fade + 0.7, 1.0)):
+        expected = np.clip(posture[walking] + share * np.asarray(
+            sinusoid.oscillation(params, t)), low, high)
+        np.testing.assert_allclose(target(symmetric, t)[walking], expected, atol=1e-5)
+    paper = sinusoid.make(posture, walking)
+    t = 0.3
+    np.testing.assert_allclose(
+        target(paper, t)[walking],
+        posture[walking] + np.asarray(sinusoid.oscillation(params, t) - sinusoid.oscillation(
+            params, 0.0)), atol=1e-5)
+
+
+TEN_S = pc.SIM
+
+
+@pytest.mark.parametrize("changes, walked", [
+    (dict(time_upright_s=10.0), 0.0),                                   # stands still
+    (dict(time_upright_s=10.0, com_upright_m=[-0.5, 0, 0], steps=20), 0.0),  # walks back
+    (dict(time_upright_s=10.0, com_upright_m=[2.0, 0, 0]), 0.0),        # slides, no step
+    (dict(time_upright_s=10.0, com_upright_m=[3.0, 0, 0], steps=40), 10.0),  # past the pace
+    (dict(time_upright_s=10.0, com_upright_m=[0.75, 0, 0], steps=40), 5.0),  # half the pace
+    (dict(time_upright_s=10.0, com_upright_m=[3.0, 0, 0], steps=3), 3.0),    # three steps
+    (dict(time_upright_s=4.0, com_upright_m=[3.0, 0, 0], steps=40), 4.0),    # falls at 4 s
+])
+def test_time_walked_credits_walking_not_standing(changes, walked):
+    """Eq. 2's time as `pino_walk` reads it, on constructed episodes of 10 s (pace 0.15 m/s,
+    a second per step at most)."""
+    assert TEN_S.walk_pace_m_s == 0.15 and TEN_S.walk_step_credit_s == 1.0
+    m = _metrics(time_alive_s=10.0, **changes)
+    assert float(objectives.time_walked_s(m, TEN_S)) == pytest.approx(walked, abs=1e-6)
+
+
+def test_each_term_of_pino_walk():
+    """800 - 1000 x lift - 5 x (peak power x timestep) - 0.1 x energy - 0.8 x tilt + 5 x time
+    walked, on a constructed walk of 10 s; under eq. 2 as first read (`pino`) the same robot
+    pays 5 x 20 W for its peak power, and one that stands still earns the time alive."""
+    walk = _metrics(foot_lift_max_m=0.01, power_max_w=20.0, energy_j=30.0, tilt_max_deg=5.0,
+                    time_alive_s=10.0, time_upright_s=10.0, com_upright_m=[1.5, 0, 0], steps=40)
+    assert float(objectives.pino_walk(walk, TEN_S)) == pytest.approx(
+        800 - 10 - 5 * 20 * 0.001 - 3 - 4 + 50, abs=1e-4)
+    assert float(objectives.pino(walk, TEN_S)) == pytest.approx(800 - 10 - 100 - 3 - 4 + 50)
+    stand = _metrics(time_alive_s=10.0, time_upright_s=10.0)
+    assert float(objectives.pino(stand, TEN_S)) == pytest.approx(850.0)
+    assert float(objectives.pino_walk(stand, TEN_S)) == pytest.approx(800.0)
+
+
+def test_the_walking_measure_on_constructed_trajectories():
+    """10 s of foot heights at a 10-ms control step: the feet lift 8 mm in turn, twice a
+    second each, while the centre of mass moves forward at 0.06 m/s: 40 alternating steps and
+    a walk under experiment A's rule (0.05 m/s); lifts of 4 mm (below the 5-mm clearance)
+    count no step; at 0.03 m/s it steps but is too slow to be a walk."""
+    from pinojax import gait
+
+    sim = dataclasses.replace(TEN_S, timestep_s=0.01)
+    t = np.arange(1, 1001) * 0.01
+    phase = np.sin(2 * np.pi * 2.0 * t)
+
+    def episode(lift_m, speed_m_s):
+        heights = np.stack([np.maximum(phase, 0), np.maximum(-phase, 0)], -1) * lift_m
+        counter, count = gait.start_counter(), jax.jit(gait.count_steps, static_argnames="sim")
+        for h in heights:
+            counter = count(counter, jnp.asarray(h), sim=sim)
+        forward = speed_m_s * 10.0
+        m = _metrics(time_alive_s=10.0, time_upright_s=10.0, com_end_m=[forward, 0, 0],
+                     com_upright_m=[forward, 0, 0], steps=counter.steps)
+        return int(counter.steps), bool(gait.walks(m, sim))
+
+    assert episode(0.008, 0.06) == (40, True)
+    assert episode(0.004, 0.06) == (0, False)
+    assert episode(0.008, 0.03) == (40, False)
+
+
+def test_experiment_a_owns_its_ten_second_episode_on_both_command_lines(tmp_path):
+    """`coevolve --problem pino_controller` and experiments/pino_controller.py (any preset)
+    run the problem's own setting: 10-s episodes, pino_walk, table 1's GA; the biped keeps its
+    5 s; a flag still changes the problem's default."""
+    import importlib.util
+    import pathlib
+
+    from pinojax import cli
+
+    for preset in ("paper", "default", "quick"):
+        config = cli.parse_coevolve(["--problem", "pino_controller", "--preset", preset]).config
+        assert config.sim.episode_s == 10.0 and config.objectives == ("pino_walk",)
+        assert (config.ga.crossover_rate, config.ga.mutation_rate) == (0.9, 0.02)
+    assert cli.parse_coevolve(["--problem", "pino_controller"]).config.ga.population_size == 100
+    assert cli.parse_coevolve([]).config.sim.episode_s == 5.0
+    assert cli.parse_coevolve(["--problem", "pino_controller", "--episode-s", "4"]
+                              ).config.sim.episode_s == 4.0
+    path = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "pino_controller.py"
+    spec = importlib.util.spec_from_file_location("pino_experiment", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    for preset in ("quick", "paper"):
+        flags, run_dir = script.run_flags(["--preset", preset, "--out", str(tmp_path / "a")])
+        config = cli.parse_coevolve(flags).config
+        assert config.problem == "pino_controller" and config.sim.episode_s == 10.0
+        assert run_dir == tmp_path / "a"
+    flags, _ = script.run_flags(["--problem", "pino_controller_paper"])
+    assert cli.parse_coevolve(flags).config.sim.episode_s == 10.0
+    with pytest.raises(script.UsageError, match="unknown preset"):
+        script.run_flags(["--preset", "fast"])

@@ -84,7 +84,7 @@ def test_multi_objective_runs_write_their_front(zdt_runs, algorithm):
     assert (run / "figures" / "pareto.png").stat().st_size > 0
     assert (run / "front" / "knee" / "genome.json").is_file()
     assert not (zdt_runs[0] / "ga" / "whole" / "pareto.csv").exists()
-    assert "non-dominated genomes" in zdt_runs[2]
+    assert "distinct non-dominated designs" in zdt_runs[2]
 
 
 def test_k_objectives_reach_the_history_and_improve(zdt_runs):
@@ -161,8 +161,8 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
         else:  # between the default and the top of the field's range
             high = min(SIM_RANGES[field][1], 2 * default if default > 0 else 1.0)
             value = str((default + high) / 2 if default != high else default / 2)
-            if field == "push_earliest_fraction":
-                value = "0.5"  # stays before push_latest_fraction
+            if field in ("push_earliest_fraction", "friction_scale_min"):
+                value = "0.5"  # stays below push_latest_fraction, friction_scale_max
         parsed = cli.parse(cli.Coevolve, [_flag(field), value], prog="coevolve").config.sim
         assert getattr(parsed, field) != default, field
         # fidelity's candidates name settings by field
@@ -217,3 +217,40 @@ def test_remembers_recent_simulates_a_repeated_genome_once():
     assert fn(genes + 1) == 3 and fn(genes) == 1  # float64 was the oldest: forgotten
     assert fn(genes.astype(np.float64)) == 4
     assert len(calls) == 4
+
+
+def test_a_front_is_written_as_distinct_designs_with_their_gait_and_walkers(tmp_path):
+    """`write_front` of a front with a repeated design, where a stub's `describe` says which
+    designs walk: pareto.csv holds each design once with its gait class, front/member-<i>/
+    holds each walker (i: its row), walking_end/ the walker of the highest first objective,
+    trivial_end/ the last row, and the figure is drawn."""
+    from zdt_problem import ZDT1
+
+    from pinojax.io import results
+
+    class Walkers(ZDT1):
+        def describe(self, genes):
+            walks = np.asarray(genes)[:, 0] > 0.5
+            return {**super().describe(genes), "walks": walks,
+                    "gait": np.where(walks, "walks", "falls")}
+
+    genomes = np.array([[0.9] + [0.0] * 7, [0.7] + [0.0] * 7, [0.9] + [0.0] * 7,
+                        [0.2] + [0.0] * 7, [0.6] + [0.0] * 7])
+    fitness = np.array([[3.0, 0.1], [2.0, 0.2], [3.0, 0.1], [0.5, 0.9], [1.0, 0.5]])
+    results.write_front(tmp_path, Walkers(), genomes, fitness, seed=0)
+    front = read_history(tmp_path / results.PARETO)
+    assert [float(r["f1"]) for r in front] == [3.0, 2.0, 1.0, 0.5]  # the repeat once, sorted
+    assert [r["gait"] for r in front] == ["walks", "walks", "walks", "falls"]
+    members = sorted(p.name for p in (tmp_path / "front").glob("member-*"))
+    assert members == ["member-0", "member-1", "member-2"]
+
+    def genes_of(name):
+        return json.loads((tmp_path / "front" / name / "genome.json").read_text())["genes"]
+    assert genes_of("walking_end") == genomes[0].tolist()
+    assert genes_of("trivial_end") == genomes[3].tolist()
+    assert (tmp_path / "front" / "knee" / "genome.json").is_file()
+    assert (tmp_path / "figures" / "pareto.png").stat().st_size > 0
+    # written again with fewer walkers, the former members go
+    results.write_front(tmp_path, Walkers(), genomes[3:4], fitness[3:4], seed=0)
+    assert not list((tmp_path / "front").glob("member-*"))
+    assert not (tmp_path / "front" / "walking_end").exists()

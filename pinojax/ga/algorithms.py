@@ -32,8 +32,8 @@ import numpy as np
 from pinojax.config import ALGORITHMS, GAConfig
 from pinojax.ga import selection
 from pinojax.ga.operators import elite_indices, next_generation, offspring, primary
-from pinojax.ga.pareto import (crowding_distance, non_dominated_mask, non_dominated_rank,
-                               vega_select)
+from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominated_mask,
+                               non_dominated_rank, vega_select)
 
 
 class Bred(NamedTuple):
@@ -87,8 +87,9 @@ def _ga_step(key, state, fitness, ga: GAConfig) -> Bred:
     fitness = ga_kept_fitness(state, fitness, ga)
     population = next_generation(key, state.population, fitness, ga, selection.get(ga.selection))
     front = fitness
-    if fitness.shape[1] > 1:
-        front = jnp.where(non_dominated_mask(fitness)[:, None], fitness, -jnp.inf)
+    if fitness.shape[1] > 1:  # each distinct design of the front once
+        on_front = non_dominated_mask(fitness) & first_occurrences(state.population)
+        front = jnp.where(on_front[:, None], fitness, -jnp.inf)
     return Bred(fitness, population, {}, front)
 
 
@@ -110,9 +111,11 @@ def pareto_archive(genomes: jax.Array, fitness: jax.Array, size: int):
     """
     count = genomes.shape[0]
     valid = jnp.all(jnp.isfinite(fitness), axis=1)
-    same = jnp.all(genomes[:, None, :] == genomes[None, :, :], axis=-1)
-    earlier = jnp.tril(same & valid[None, :], k=-1)  # [i, j]: row j < i is the same genome
-    valid = valid & ~jnp.any(earlier, axis=1)
+    # Repeats: rows whose genome an earlier valid row has (invalid rows first, so that a
+    # scored copy of a genome is not dropped for an unscored one before it)
+    order = jnp.argsort(~valid, stable=True)
+    first = jnp.zeros(count, bool).at[order].set(first_occurrences(genomes[order]))
+    valid = valid & first
     fitness = jnp.where(valid[:, None], fitness, -jnp.inf)
     front = non_dominated_mask(fitness)
     on_front = jnp.where(front[:, None], fitness, -jnp.inf)
@@ -159,6 +162,7 @@ def _vega_step(key, state, fitness, ga: GAConfig) -> Bred:
 def _archive_front(archive):
     fitness = np.asarray(archive["fitness"])
     rows = np.all(np.isfinite(fitness), axis=1)
+    rows &= np.asarray(first_occurrences(jnp.asarray(archive["genomes"])))
     if fitness.shape[1] > 1:
         rows &= np.asarray(non_dominated_mask(jnp.asarray(np.where(rows[:, None], fitness,
                                                                    -np.inf))))
@@ -177,7 +181,11 @@ def _nsga2_step(key, state, fitness, ga: GAConfig) -> Bred:
     size = population.shape[0]
     candidates = jnp.concatenate([archive["genomes"], population])
     candidate_fitness = jnp.concatenate([archive["fitness"], fitness])
-    rank = non_dominated_rank(candidate_fitness)
+    # A repeated design competes once: its copies rank after every distinct one, so they
+    # survive only where fewer than P distinct designs are left
+    distinct = first_occurrences(candidates)
+    rank = jnp.where(distinct, non_dominated_rank(
+        jnp.where(distinct[:, None], candidate_fitness, -jnp.inf)), 2 * size)
     crowding = crowding_distance(candidate_fitness, rank)
     survivors = jnp.lexsort((-crowding, rank))[:size]
     parents, parents_fitness = candidates[survivors], candidate_fitness[survivors]

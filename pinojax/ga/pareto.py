@@ -38,6 +38,13 @@ def _domination_matrix(objectives: jax.Array) -> jax.Array:
     return matrix & valid[:, None] & valid[None, :]
 
 
+def first_occurrences(genomes: jax.Array) -> jax.Array:
+    """(N,) bool: row i of genomes (N, G) is the first of the rows equal to it, so that
+    `genomes[first_occurrences(genomes)]` holds each distinct design once."""
+    same = jnp.all(genomes[:, None, :] == genomes[None, :, :], axis=-1)
+    return ~jnp.any(jnp.tril(same, k=-1), axis=1)
+
+
 def non_dominated_mask(objectives: jax.Array) -> jax.Array:
     """Rows on the Pareto front: valid and dominated by no other row. O(P^2 K).
 

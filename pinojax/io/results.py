@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import NamedTuple
@@ -44,7 +45,13 @@ FILMSTRIP, KNEE_FILMSTRIP = "figures/filmstrip.png", "figures/knee_filmstrip.png
 JOINTS = "figures/joints.png"
 REPLAY = "replay.json"
 """The C-engine replay's report, beside the genome it replays (best/ or front/knee/)."""
-SHOWN = (VIDEO, GIF, FILMSTRIP, KNEE_FILMSTRIP, JOINTS, f"best/{REPLAY}")
+#: A multi-objective run's front members written as best/ is: the knee point, the walker of
+#: the highest first objective, and the member of the lowest (the trivial end), each with the
+#: filmstrip `show` draws of it.
+FRONT_ENDS = {"front/knee": KNEE_FILMSTRIP,
+              "front/walking_end": "figures/walking_end_filmstrip.png",
+              "front/trivial_end": "figures/trivial_end_filmstrip.png"}
+SHOWN = (VIDEO, GIF, FILMSTRIP, *FRONT_ENDS.values(), JOINTS, f"best/{REPLAY}")
 
 
 def versions() -> dict:
@@ -340,13 +347,18 @@ def knee_index(fitness: np.ndarray) -> int:
 
 
 def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, seed: int) -> None:
-    """pareto.csv (the front sorted by its first objective, with the problem's `describe`
-    columns), front/knee/ (the knee point, as `Problem.write_solution` writes a genome) and
-    figures/pareto.png of one seed's final non-dominated set (F, G), (F, K)."""
+    """pareto.csv (the front's distinct designs sorted by the first objective, with the
+    problem's `describe` columns), figures/pareto.png, and in front/ the members written as
+    `Problem.write_solution` writes a genome: knee/ (the knee point), walking_end/ and
+    trivial_end/ (`FRONT_ENDS`) and member-<i>/ for every member whose `describe` says it walks
+    (i: its row in pareto.csv), of one seed's final non-dominated set (F, G), (F, K)."""
     from pinojax.viz import plots
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(folder / "front", ignore_errors=True)  # members of a former front
+    _, distinct = np.unique(np.asarray(genomes), axis=0, return_index=True)
+    genomes, fitness = genomes[np.sort(distinct)], fitness[np.sort(distinct)]
     order = np.argsort(-fitness[:, 0], kind="stable")
     genomes, fitness = genomes[order], fitness[order]
     columns = problem.describe(genomes) if len(genomes) else {}
@@ -364,13 +376,20 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     if not rows:
         return
     knee = knee_index(fitness)
-    problem.write_solution(folder / "front" / "knee", genomes[knee], fitness[knee], seed=seed)
+    walks = np.asarray(columns.get("walks", np.zeros(len(rows), bool)), bool)
+    members = {"front/knee": knee, "front/trivial_end": len(rows) - 1}
+    if walks.any():
+        members["front/walking_end"] = int(np.argmax(walks))  # rows run from high to low
+    members.update({f"front/member-{i}": i for i in np.flatnonzero(walks)})
+    for name, i in members.items():
+        problem.write_solution(folder / name, genomes[i], fitness[i], seed=seed)
     if fitness.shape[1] == 2:
-        marks = {str(label): np.asarray(columns["trivial"]) == label
-                 for label in set(np.asarray(columns.get("trivial", [])).tolist()) if label}
+        labels = np.asarray(columns.get("gait", columns.get("trivial", [""] * len(rows))))
+        marks = {str(label): labels == label for label in dict.fromkeys(labels.tolist()) if label}
         plots.plot_pareto(fitness, np.ones(len(fitness), bool), problem.objectives,
                           folder / "figures" / "pareto.png", marks=marks, knee=knee,
-                          title=f"final front: {len(fitness)} non-dominated genomes")
+                          title=f"final front: {len(fitness)} distinct non-dominated designs, "
+                                f"{int(walks.sum())} walk")
 
 
 def write_figures(out_dir, history: list[dict], problem) -> None:

@@ -16,6 +16,13 @@ from pinojax.problems.base import Problem
 _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
     "pino_controller": "pinojax.problems.pino_controller:make",
+    "pino_controller_paper": "pinojax.problems.pino_controller:make_paper",
+}
+#: Problems with run configs of their own (`--preset`): "module:function" of
+#: `presets(problem name) -> {preset name: RunConfig}`.
+_PRESETS: dict[str, str] = {
+    "pino_controller": "pinojax.problems.pino_controller:presets",
+    "pino_controller_paper": "pinojax.problems.pino_controller:presets",
 }
 
 
@@ -35,12 +42,26 @@ def _factory(name: str) -> Callable:
         raise ValueError(f"unknown problem {name!r}; choose one of {', '.join(_REGISTRY)} (or "
                          "give module:function of a problem factory)")
     if isinstance(factory, str):
-        module, _, function = factory.partition(":")
         try:
-            factory = getattr(importlib.import_module(module), function)
+            factory = _load(factory)
         except (ImportError, AttributeError) as error:
             raise ValueError(f"cannot load the problem {name!r}: {error}") from None
     return factory
+
+
+def _load(reference: str) -> Callable:
+    module, _, function = reference.partition(":")
+    return getattr(importlib.import_module(module), function)
+
+
+def presets(name: str) -> dict:
+    """The named run configs (`--preset`) of the problem `name`: its own where it declares
+    them (experiment A's 10-s episodes and table 1, say), else `pinojax.config.PRESETS`."""
+    from pinojax.config import PRESETS
+
+    if name in _PRESETS:
+        return _load(_PRESETS[name])(name)
+    return PRESETS
 
 
 def make(config) -> Problem:
@@ -50,4 +71,4 @@ def make(config) -> Problem:
     return _factory(config.problem)(config)
 
 
-__all__ = ["Problem", "make", "names", "register"]
+__all__ = ["Problem", "make", "names", "presets", "register"]

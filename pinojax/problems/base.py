@@ -57,6 +57,9 @@ class Problem(Protocol):
         """Write one genome (the best of a seed) into `folder` (genome.json at least);
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
 
+    # Optional: summary_lines(best: dict) -> list[str], what the command line prints of
+    # best/genome.json when a run ends (without it, the biped's lines, or the best score).
+
     # Optional: program_settings() -> dict, JSON-able, of everything beyond `fingerprint()`,
     # `objectives` and the input shapes that shapes the traced generation step (the simulation's
     # compaction, say). With it, the traced step is stored and reused by later runs of the same

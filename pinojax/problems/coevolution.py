@@ -29,8 +29,7 @@ from pinojax.io import mjcf
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
-#: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics` holds the
-#: centre of mass, the health flags and the gait, not the torques and angular speeds).
+#: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics`).
 NATIVE_OBJECTIVES = ("walk", "distance", "movability", "forward")
 
 LAYOUT = GenomeLayout((
@@ -132,6 +131,9 @@ class CoevolutionProblem:
 
     def __post_init__(self):
         object.__setattr__(self, "objectives", objectives.check_names(self.objectives))
+        if (self.sim.friction_scale_min, self.sim.friction_scale_max) != (1.0, 1.0):
+            raise ValueError("the coevolution problem does not vary the floor friction: leave "
+                             "--friction-scale-min and --friction-scale-max at 1")
         mj_model = self.robot.compile()
         object.__setattr__(self, "mj_model", mj_model)
         object.__setattr__(self, "layout", Layout.from_model(self.robot, mj_model))
@@ -243,9 +245,10 @@ class CoevolutionProblem:
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
-        unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), and
-        `trivial`: "falls at once" (falls in the first tenth of the episode) or "stands still"
-        (upright, its centre of mass moves less than 5 cm), else "".
+        unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), its `gait`
+        class (`pinojax.gait.classify`: walks, falls, stands still or moves), and `trivial`:
+        "falls at once" (falls in the first tenth of the episode) or "stands still" (does not
+        fall, moves less than 5 cm), else "".
 
         The episodes are simulated in one batch (`rollout.evaluate_padded`)."""
         m = rollout.evaluate_padded(self.jit_evaluate, genes)
@@ -256,7 +259,8 @@ class CoevolutionProblem:
                            np.where(~m.fell & (m.distance_m < 0.05), "stands still", ""))
         out = {f"{name}_m": lengths[:, k] for k, name in enumerate(self.robot.length_names)}
         out.update(time_alive_s=m.time_alive_s, distance_m=m.distance_m, fell=m.fell,
-                   stalled=m.stalled, walks=walks, trivial=trivial)
+                   stalled=m.stalled, walks=walks, gait=gait.classify(m, self.sim),
+                   trivial=trivial)
         return out
 
     @functools.cached_property

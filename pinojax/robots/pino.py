@@ -118,10 +118,13 @@ class PinoSpec:
     armature_kg_m2: float = 0.002
     """Reflected rotor inertia of a small geared servo (as the biped's)."""
     joint_damping_nms: float = 0.01
-    kp_nm_per_rad: float = 30.0
-    """PD stiffness of the walking joints (as the biped's): standing costs the ankles about
-    1 N*m, a 0.03 rad lag."""
-    kd_nms_per_rad: float = 0.3
+    kp_nm_per_rad: float = 60.0
+    """PD stiffness of the walking joints: a digital servo's, at its full torque 2.8 deg off
+    its target. At the biped's 30 (full torque at 5.6 deg) the hip roll of the stance leg,
+    which holds the upper body 5 cm to its side, sagged until the lifted foot's sole touched
+    the floor again, and 4 times fewer random gaits stayed up (experiments/PINO.md)."""
+    kd_nms_per_rad: float = 0.6
+    """kp / 100 s, as the biped's ratio."""
     hold_kp_nm_per_rad: float = 3000.0
     """PD stiffness of the joints that hold their angle: the paper locks every joint but the
     ten walking ones, so these model a locked servo (its full torque at a 1 mrad error). Under
@@ -135,8 +138,9 @@ class PinoSpec:
     1 ms explicit step needs kp dt^2/I + 2 kd dt/I < 4, i.e. kd < 1.25 at this kp (at 3 the
     arms chattered at their torque limits); at kd 1 the hip yaws moved 1.1 mrad in the 5 s
     gait. The stiffness alone, kp dt^2/I = 1.5, is inside its limit of 2 (heavily damped)."""
-    # The initial (and held) posture [rad]: knees a little bent, feet flat, arms down.
-    initial_knee_rad: float = 0.3
+    # The initial (and held) posture [rad]: knees bent, feet flat, arms down.
+    initial_knee_rad: float = 0.4
+    """Room for the gait's knee to stretch and bend about (its lift reaches 0.4 rad)."""
     initial_elbow_rad: float = -0.3
     """Forearms a little forward (a negative pitch swings them forward)."""
 

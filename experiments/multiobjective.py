@@ -1,0 +1,120 @@
+"""Experiment C: the paper's two multi-objective calculations on the co-evolution biped.
+
+    python experiments/multiobjective.py --calc 1 --algorithm vega --out runs/c1_vega
+    python experiments/multiobjective.py --calc 2 --algorithm nsga2 --out runs/c2_nsga2
+    python experiments/multiobjective.py --calc 1 --movability eq11      # eq. 11 as written
+    python experiments/multiobjective.py --calc 1 --pop 16 --generations 30 --seeds 2
+    python experiments/multiobjective.py --export runs/c1_vega --out experiments/results/fronts
+
+Calculation 1 is movability and efficiency (eq. 11, 12), calculation 2 movability and
+stability (eq. 11, 13), each with VEGA and Pareto preservation (`--algorithm vega`, the paper's
+method, section 6) or NSGA-II (`nsga2`), table 2's GA (population 100, 300 generations unless
+--pop and --generations say otherwise) and the default simulation. Movability is
+`walk_distance` (the forward distance while upright, times the squared share of the episode
+upright: a robot scores by walking, not by where it falls) unless `--movability eq11` asks for
+the paper's distance of the centre of mass (`movability`). Any other coevolve flag may follow.
+The run folder holds pareto.csv (each distinct design of the final front once, with its gait
+class), front/member-<i>/ for each walker of the front, front/knee, walking_end and trivial_end,
+and after `show` (run here unless --no-render) their filmstrips and the walkers' C-engine
+replays.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import sys
+from pathlib import Path
+
+CALCULATIONS = {"1": "efficiency", "2": "stability"}
+MOVABILITY = {"walk": "walk_distance", "eq11": "movability"}
+
+
+def _take(argv: list[str], flag: str, default: str, choices) -> str:
+    if flag not in argv:
+        return default
+    i = argv.index(flag)
+    if i + 1 >= len(argv) or argv[i + 1] not in choices:
+        raise SystemExit(f"multiobjective: error: {flag} takes one of {', '.join(choices)}")
+    value = argv[i + 1]
+    del argv[i:i + 2]
+    return value
+
+
+def run_flags(argv: list[str]) -> list[str]:
+    """The coevolve command line of this script's flags."""
+    argv = list(argv)
+    calc = _take(argv, "--calc", "1", CALCULATIONS)
+    movability = MOVABILITY[_take(argv, "--movability", "walk", MOVABILITY)]
+    algorithm = _take(argv, "--algorithm", "vega", ("vega", "nsga2"))
+    if any(a.split("=")[0] in ("--objectives", "--objective") for a in argv):
+        raise SystemExit("multiobjective: error: the calculation sets the objectives; give "
+                         "--calc and --movability instead")
+    return ["--objectives", f"{movability},{CALCULATIONS[calc]}", "--algorithm", algorithm,
+            *argv]
+
+
+def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
+    """Each seed's final front of a run into OUT/<name>-seed<k>/: pareto.csv, the run's
+    history.csv (every seed, with the hypervolume per generation), figures/pareto.png, and for
+    the front's walkers member-<i>/ (genome.json, robot.xml, trajectory.npz and replay.json, the
+    C engine's replay) plus the filmstrips of the walking end, the knee and the trivial end.
+    Returns a row a seed: front size, walkers in MJX and in the C engine."""
+    from pinojax import show
+    from pinojax.io import results
+
+    rows = []
+    fronts = [run_dir] + sorted(run_dir.glob("seeds/seed-*"))
+    for folder in fronts:
+        if not (folder / results.PARETO).is_file():
+            continue
+        seed = 0 if folder == run_dir else int(folder.name.split("-")[1])
+        target = out / f"{name}-seed{seed}"
+        shutil.rmtree(target, ignore_errors=True)
+        target.mkdir(parents=True)
+        shutil.copy2(folder / results.PARETO, target / results.PARETO)
+        shutil.copy2(run_dir / results.HISTORY, target / results.HISTORY)
+        if (folder / "figures" / "pareto.png").is_file():
+            shutil.copy2(folder / "figures" / "pareto.png", target / "pareto.png")
+        relative = folder.relative_to(run_dir)
+        native = 0
+        for member in sorted((folder / "front").glob("member-*")):
+            shutil.copytree(member, target / member.name)
+            report = show.replay_report(run_dir, write=False,
+                                        best_dir=str(relative / "front" / member.name))
+            (target / member.name / results.REPLAY).write_text(json.dumps(report, indent=2))
+            native += bool(report["native"]["walks"])
+        for end in ("knee", "walking_end", "trivial_end"):
+            if (folder / "front" / end / "genome.json").is_file():
+                run = show.load_run(run_dir, str(relative / "front" / end))
+                show.write_filmstrip(run, target / f"{end}_filmstrip.png")
+        with (folder / results.PARETO).open(newline="") as f:
+            front = list(csv.DictReader(f))
+        row = {"run": name, "seed": seed, "front": len(front),
+               "walk_mjx": sum(r.get("walks") == "True" for r in front),
+               "walk_native": native,
+               "gaits": {g: sum(r.get("gait") == g for r in front)
+                         for g in ("walks", "falls", "stands still", "moves")}}
+        rows.append(row)
+        log(json.dumps(row))
+    return rows
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--export" in argv:
+        i = argv.index("--export")
+        try:
+            run_dir, out = Path(argv[i + 1]), Path(argv[argv.index("--out") + 1])
+        except (IndexError, ValueError):
+            raise SystemExit("multiobjective: error: --export RUN needs --out DIR") from None
+        export(run_dir, out, run_dir.name)
+        return 0
+    from pinojax import cli
+
+    return cli.coevolve_main(run_flags(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
