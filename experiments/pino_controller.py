@@ -171,7 +171,9 @@ def hand_search(out: Path | None, log=print, grid: dict = GRID) -> dict:
     from pinojax import gait
     from pinojax.problems import pino_controller as pc
 
-    problem = pc.problem_for(dataclasses.replace(pc.SIM, push_max_m_s=0.0))
+    unperturbed = dataclasses.replace(pc.SIM, push_max_m_s=0.0, friction_scale_min=1.0,
+                                      friction_scale_max=1.0)
+    problem = pc.problem_for(unperturbed)
     combos = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
     genes = np.stack([problem.encode_gait(pc.hand_designed_gait(**c)) for c in combos])
     m = jax.tree_util.tree_map(np.asarray, problem.jit_evaluate(jnp.asarray(genes, jnp.float32)))
@@ -195,10 +197,7 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return _main(argv)
-    except UsageError as error:
-        print(f"pino_controller: error: {error}", file=sys.stderr)
-        return 2
-    except (ValueError, OSError) as error:  # a run folder that cannot be read, say
+    except (UsageError, ValueError, OSError) as error:  # OSError: a folder that can't be read
         print(f"pino_controller: error: {error}", file=sys.stderr)
         return 2
 

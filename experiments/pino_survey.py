@@ -55,7 +55,8 @@ def survey(genomes: int, seed: int, *, gait_name: str = "symmetric", kp: float |
     if changes:  # a variant of the gait, registered for this survey
         gait_name = f"{gait_name}-survey"
         pc.GAITS[gait_name] = dataclasses.replace(form, **changes)
-    sim = dataclasses.replace(pc.SIM, push_max_m_s=0.0)
+    sim = dataclasses.replace(pc.SIM, push_max_m_s=0.0, friction_scale_min=1.0,
+                              friction_scale_max=1.0)
     problem = pc.PinoControllerProblem(sim, ("pino", "pino_walk"), gait_name,
                                        robot=dataclasses.replace(PINO26, spec=spec))
     population = jax.random.uniform(jax.random.key(seed), (genomes, problem.genome.size))

@@ -100,10 +100,10 @@ def pino_walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     neck: largest head tilt from vertical [deg]; t_walk: `time_walked_s`; e_max: the largest
     energy of one physics step [J] (peak power x timestep), so that eq. 2's energy_max and
     energy_sum are the maximum and the sum of one series, "the energy of robot" per step.
-    Measured (experiments/PINO.md): read as eq. 2 is in `pino`, a robot that stands still
-    scores about 848 and every walker found peaks at 5-30 W (25-150 points), so standing
-    wins; read here, a walker that lifts its feet 6 mm and tilts its head 3 deg for 10 s
-    scores about 840 and standing still about 798.
+    Measured (experiments/PINO.md): read as eq. 2 is in `pino`, the evolved walkers' peak power
+    of 6-13 W costs them 30-70 points and a robot that stays up 10 s without walking wins
+    (the GA's best: 832.2); read here, the evolved walkers score 831.5-838.0 and a robot that
+    stands still at most 800.
     """
     energy_max_j = m.power_max_w * sim.timestep_s
     return (800.0 - 1000.0 * m.foot_lift_max_m - 5.0 * energy_max_j - 0.1 * m.energy_j

@@ -121,8 +121,8 @@ class PinoSpec:
     kp_nm_per_rad: float = 60.0
     """PD stiffness of the walking joints: a digital servo's, at its full torque 2.8 deg off
     its target. At the biped's 30 (full torque at 5.6 deg) the hip roll of the stance leg,
-    which holds the upper body 5 cm to its side, sagged until the lifted foot's sole touched
-    the floor again, and 4 times fewer random gaits stayed up (experiments/PINO.md)."""
+    which holds the upper body 5 cm to its side (about 2.2 N*m), sags about 4 deg, and 2.5
+    times fewer random gaits stay up (11.5 % against 29 %, experiments/PINO.md)."""
     kd_nms_per_rad: float = 0.6
     """kp / 100 s, as the biped's ratio."""
     hold_kp_nm_per_rad: float = 3000.0
@@ -140,7 +140,8 @@ class PinoSpec:
     gait. The stiffness alone, kp dt^2/I = 1.5, is inside its limit of 2 (heavily damped)."""
     # The initial (and held) posture [rad]: knees bent, feet flat, arms down.
     initial_knee_rad: float = 0.4
-    """Room for the gait's knee to stretch and bend about (its lift reaches 0.4 rad)."""
+    """Room for the gait's knee to stretch and bend about (its lift reaches 0.4 rad); a survey
+    of random gaits found no difference from 0.3 (experiments/PINO.md)."""
     initial_elbow_rad: float = -0.3
     """Forearms a little forward (a negative pitch swings them forward)."""
 
