@@ -81,6 +81,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
         native = 0
         for member in sorted((folder / "front").glob("member-*")):
             shutil.copytree(member, target / member.name)
+            thin_trajectory(target / member.name / "trajectory.npz")
             report = show.replay_report(run_dir, write=False,
                                         best_dir=str(relative / "front" / member.name))
             (target / member.name / results.REPLAY).write_text(json.dumps(report, indent=2))
@@ -101,6 +102,57 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
     return rows
 
 
+#: The exported members' trajectories keep every THIN-th recorded step (10 ms at the default
+#: 1 ms step): a front holds tens of walkers, and their full records would make the exported
+#: fronts tens of MB.
+THIN = 10
+
+
+def thin_trajectory(path: Path, every: int = THIN) -> None:
+    """Keep every `every`-th row of each per-step array of trajectory.npz `path` (and the last
+    one, so the episode's end stays), in place."""
+    import numpy as np
+
+    with np.load(path) as npz:
+        record = {k: npz[k] for k in npz.files}
+    steps = len(record["time_s"])
+    rows = np.unique(np.r_[np.arange(0, steps, every), steps - 1])
+    thinned = {k: (v[rows] if v.ndim and len(v) == steps else v) for k, v in record.items()}
+    np.savez_compressed(path, **thinned)
+
+
+def plot_hypervolume(runs: dict[str, Path], path: Path, title: str) -> Path:
+    """The hypervolume per generation of each run {label: run folder} (history.csv), the mean
+    over its seeds as a line and their range shaded, into `path` (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    figure, ax = plt.subplots(figsize=(5.0, 3.4))
+    for label, run_dir in runs.items():
+        with (run_dir / "history.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        seeds = sorted({int(r["seed"]) for r in rows})
+        generations = sorted({int(r["generation"]) for r in rows})
+        values = np.full((len(seeds), len(generations)), np.nan)
+        for r in rows:
+            values[seeds.index(int(r["seed"])), generations.index(int(r["generation"]))] = float(
+                r["pareto/hypervolume"])
+        line, = ax.plot(generations, values.mean(axis=0), label=f"{label} ({len(seeds)} seeds)")
+        ax.fill_between(generations, values.min(axis=0), values.max(axis=0), alpha=0.2,
+                        color=line.get_color())
+    ax.set_xlabel("generation")
+    ax.set_ylabel("hypervolume")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=150)
+    plt.close(figure)
+    return path
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if "--export" in argv:
@@ -110,6 +162,20 @@ def main(argv=None) -> int:
         except (IndexError, ValueError):
             raise SystemExit("multiobjective: error: --export RUN needs --out DIR") from None
         export(run_dir, out, run_dir.name)
+        return 0
+    if "--hypervolume" in argv:
+        # --hypervolume PNG LABEL=RUN...: the curves of several runs side by side.
+        i = argv.index("--hypervolume")
+        try:
+            path, pairs = Path(argv[i + 1]), [a.split("=", 1) for a in argv[i + 2:]]
+            runs = {label: Path(run) for label, run in pairs}
+        except (IndexError, ValueError):
+            raise SystemExit("multiobjective: error: --hypervolume PNG LABEL=RUN...") from None
+        missing = [str(r) for r in runs.values() if not (r / "history.csv").is_file()]
+        if not runs or missing:
+            raise SystemExit(f"multiobjective: error: no history.csv in {', '.join(missing) or 'any run'}")
+        plot_hypervolume(runs, path, f"{path.stem}: " + ", ".join(runs))
+        print(path)
         return 0
     from pinojax import cli
 
