@@ -58,8 +58,9 @@ def run_flags(argv: list[str]) -> list[str]:
 def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
     """Each seed's final front of a run into OUT/<name>-seed<k>/: pareto.csv, the run's
     history.csv (every seed, with the hypervolume per generation), figures/pareto.png, and for
-    the front's walkers member-<i>/ (genome.json, robot.xml, trajectory.npz and replay.json, the
-    C engine's replay) plus the filmstrips of the walking end, the knee and the trivial end.
+    the front's walkers member-<i>/ (genome.json, robot.xml, trajectory.npz every 10 ms and
+    replay.json, the C engine's replay) plus the filmstrips of the walking end, the knee and
+    the trivial end.
     Returns a row a seed: front size, walkers in MJX and in the C engine."""
     from pinojax import show
     from pinojax.io import results
@@ -81,7 +82,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
         native = 0
         for member in sorted((folder / "front").glob("member-*")):
             shutil.copytree(member, target / member.name)
-            thin_trajectory(target / member.name / "trajectory.npz")
+            results.thin_trajectory(target / member.name / "trajectory.npz")
             report = show.replay_report(run_dir, write=False,
                                         best_dir=str(relative / "front" / member.name))
             (target / member.name / results.REPLAY).write_text(json.dumps(report, indent=2))
@@ -100,25 +101,6 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
         rows.append(row)
         log(json.dumps(row))
     return rows
-
-
-#: The exported members' trajectories keep every THIN-th recorded step (10 ms at the default
-#: 1 ms step): a front holds tens of walkers, and their full records would make the exported
-#: fronts tens of MB.
-THIN = 10
-
-
-def thin_trajectory(path: Path, every: int = THIN) -> None:
-    """Keep every `every`-th row of each per-step array of trajectory.npz `path` (and the last
-    one, so the episode's end stays), in place."""
-    import numpy as np
-
-    with np.load(path) as npz:
-        record = {k: npz[k] for k in npz.files}
-    steps = len(record["time_s"])
-    rows = np.unique(np.r_[np.arange(0, steps, every), steps - 1])
-    thinned = {k: (v[rows] if v.ndim and len(v) == steps else v) for k, v in record.items()}
-    np.savez_compressed(path, **thinned)
 
 
 def plot_hypervolume(runs: dict[str, Path], path: Path, title: str) -> Path:

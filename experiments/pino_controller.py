@@ -69,12 +69,16 @@ def _take(argv: list[str], flag: str, default=None, has_value=True, kind=str):
 
 def compare_all(run_dir: Path, starts: int, push_m_s: float, log=print) -> None:
     """`compare` for best/ (into the run folder) and, for a run of several seeds, for each
-    seed's best (into seeds/seed-<k>/)."""
-    compare(run_dir, starts, push_m_s, log=log)
-    for folder in sorted(Path(run_dir).glob("seeds/seed-*")):
-        if (folder / "genome.json").is_file():
-            log(f"== {folder.name}")
-            compare(run_dir, starts, push_m_s, log=log, best_dir=folder.relative_to(run_dir))
+    seed's best (into seeds/seed-<k>/), holding the run folder's lock while it writes there."""
+    from pinojax.io.lock import RunFolderLock
+
+    with RunFolderLock(run_dir):
+        compare(run_dir, starts, push_m_s, log=log)
+        for folder in sorted(Path(run_dir).glob("seeds/seed-*")):
+            if (folder / "genome.json").is_file():
+                log(f"== {folder.name}")
+                compare(run_dir, starts, push_m_s, log=log,
+                        best_dir=folder.relative_to(run_dir))
 
 
 def compare(run_dir: Path, starts: int, push_m_s: float, seed: int = 0, log=print,
@@ -260,13 +264,15 @@ def run_flags(argv: list[str]) -> tuple[list[str], Path]:
 
 def export(run_dir: Path, out: Path, log=print) -> list[dict]:
     """Each seed's best of a run (seeds/seed-<k>/, or best/ of a single seed) into
-    OUT/seed-<k>/: genome.json, robot.xml, trajectory.npz, its comparison (comparison.csv,
-    comparison.json, comparison.png, where `compare_all` wrote them), its C-engine replay
-    (replay.json) and filmstrip.png; OUT/summary.json and summary.md tabulate them."""
+    OUT/seed-<k>/: genome.json, robot.xml, trajectory.npz (every 10 ms: `results.THIN`), its
+    comparison (comparison.csv, comparison.json, comparison.png, where `compare_all` wrote
+    them), its C-engine replay (replay.json) and filmstrip.png; OUT/summary.json and summary.md
+    tabulate them."""
     import shutil
 
     from pinojax import problems
     from pinojax.config import RunConfig
+    from pinojax.io import results
 
     _check_experiment_a(run_dir)
     problem = problems.make(RunConfig.load(run_dir))
@@ -278,6 +284,7 @@ def export(run_dir: Path, out: Path, log=print) -> list[dict]:
         target.mkdir(parents=True, exist_ok=True)
         for name in ("genome.json", "robot.xml", "trajectory.npz"):
             shutil.copy2(folder / name, target / name)
+        results.thin_trajectory(target / "trajectory.npz")
         compared = run_dir if folder.name == "best" else folder
         for name in ("comparison.csv", "comparison.json", "figures/comparison.png"):
             if (compared / name).is_file():

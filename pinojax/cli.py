@@ -212,7 +212,7 @@ def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     A flag is given when its value differs from the default or, for `RESUMABLE` ones, when it
     is on the command line `argv` (so `--generations 300` continues a run of 100 to the default
     300); given settings other than `RESUMABLE` must equal the run's own."""
-    saved = RunConfig.load(args.resume)
+    saved = RunConfig.load(args.resume, problem=args.config.problem)
     flags = _flags_given(argv)
     default = _fields_of_run(PRESETS["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
@@ -302,11 +302,11 @@ def coevolve_main(argv=None) -> int:
     import jax
 
     if jax.process_index() == 0:
-        _print_summary(folder)
+        _print_summary(folder, config)
     return 0
 
 
-def _print_summary(folder: Path) -> None:
+def _print_summary(folder: Path, config: RunConfig) -> None:
     from pinojax import problems
     from pinojax.io import results
 
@@ -319,7 +319,7 @@ def _print_summary(folder: Path) -> None:
         if rows and "walks" in rows[0]:
             walkers = f", {sum(row['walks'] == 'True' for row in rows)} of them walk"
         print(f"final front: {len(rows)} distinct non-dominated designs{walkers} ({front})")
-    problem = problems.make(RunConfig.load(folder))
+    problem = problems.make(config)
     if hasattr(problem, "summary_lines"):
         lines = problem.summary_lines(best)
     elif "episode" not in best:  # a problem other than a robot's: its best score
@@ -366,15 +366,26 @@ def main(argv=None) -> int:
                           "video, filmstrip, joint plot and native replay)")
     show.add_argument("run_dir", type=Path)
     show.add_argument("--no-video", action="store_true")
+    show.add_argument("--problem", default=None, help="the plug-in problem (module:function) "
+                      "the run names, to let show load it: a run folder never loads code itself")
     sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
     args = parser.parse_args(argv)
     from pinojax import problems
+    from pinojax.io import results
+    from pinojax.io.lock import RunFolderLock
+
     try:
-        config = RunConfig.load(args.run_dir)
-        problems.make(config).show(args.run_dir, video=not args.no_video, log=print)
+        if not args.run_dir.is_dir():
+            raise ValueError(f"{args.run_dir} is not a pinojax run folder (no such folder)")
+        config = RunConfig.load(args.run_dir, problem=args.problem)
+        with RunFolderLock(args.run_dir):  # show writes videos and replays beside best/
+            results.check_results(args.run_dir)
+            problems.make(config).show(args.run_dir, video=not args.no_video, log=print)
     except (ValueError, OSError) as error:
         parser.exit(2, f"pinojax: error: {error}\n")
+    except KeyboardInterrupt:
+        parser.exit(130, "pinojax: interrupted\n")
     return 0

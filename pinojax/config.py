@@ -342,15 +342,27 @@ class RunConfig:
         return RunConfig(ga=GAConfig(**ga), sim=sim, **d)
 
     @staticmethod
-    def load(run_dir) -> "RunConfig":
-        """The RunConfig saved in a run folder's config.json; ValueError (one line) if none."""
+    def load(run_dir, *, problem: str | None = None) -> "RunConfig":
+        """The RunConfig saved in a run folder's config.json; ValueError (one line) if none.
+
+        A run folder is data: a config.json naming a problem that is not registered (a
+        "module:function" plug-in, which making the problem would import and call) is refused
+        unless the caller names the same plug-in as `problem` (the command line's `--problem`).
+        """
+        from pinojax import problems
+
         path = Path(run_dir) / "config.json"
         if not path.is_file():
             raise ConfigError(f"{run_dir} is not a pinojax run folder (no config.json)")
         try:
-            return RunConfig.from_dict(json.loads(path.read_text())["config"])
+            config = RunConfig.from_dict(json.loads(path.read_text())["config"])
         except (ValueError, KeyError, TypeError) as error:
             raise ConfigError(f"{path} is not a readable pinojax config ({error})") from None
+        if config.problem not in problems.names() and config.problem != problem:
+            raise ConfigError(f"{path} names the plug-in problem {config.problem!r}, code from "
+                              "outside pinojax, and a run folder never loads code by itself: "
+                              f"give --problem {config.problem} to load it")
+        return config
 
     def fingerprint(self, problem_fingerprint) -> dict:
         """What a checkpoint must share with this config to be resumed by it; the problem's

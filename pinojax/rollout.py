@@ -24,8 +24,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import mujoco
+from pinojax._mjx import mjx  # before any mujoco.mjx module: it hides MJX's Warp notices
 from mujoco.mjx._src import support as mjx_support
-from pinojax._mjx import mjx
 
 from pinojax import gait
 from pinojax.config import SimConfig

@@ -21,11 +21,12 @@ import numpy as np
 from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from pinojax import evolve, problems, program_cache
+from pinojax import _faults, evolve, problems, program_cache
 from pinojax.ga import selection
 from pinojax.config import PRESETS, GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
 from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
+from pinojax.io.lock import RunFolderBusy, RunFolderLock
 
 
 def _initial_states(seed: int, seeds: int, ga: GAConfig, genome_size: int,
@@ -49,14 +50,24 @@ def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
 
 
 class RunStopped(Exception):
-    """A run stopped by SIGINT or SIGTERM before its last generation, after saving a checkpoint
-    of the last finished one (and its results so far); `--resume` continues it exactly."""
+    """A run stopped by SIGINT or SIGTERM: before its last generation, after saving a checkpoint
+    of the last finished one (and its results so far), or while writing its results; `--resume`
+    continues it exactly (and finishes the results)."""
 
-    def __init__(self, folder: Path, generation: int, signal_number: int):
+    def __init__(self, folder: Path, generation: int, signal_number: int, *,
+                 phase: str = "generations"):
         self.folder, self.generation, self.signal_number = folder, generation, signal_number
+        self.phase = phase
         name = signal.Signals(signal_number).name
-        super().__init__(f"stopped by {name} at generation {generation}; continue with "
-                         f"--resume {folder}")
+        if phase == "results":
+            text = (f"stopped by {name} while writing the results of generation {generation}; "
+                    f"finish them with --resume {folder}")
+        elif phase == "show":
+            text = (f"stopped by {name} while drawing the best robot; the results are written: "
+                    f"draw it with python -m pinojax show {folder}")
+        else:
+            text = f"stopped by {name} at generation {generation}; continue with --resume {folder}"
+        super().__init__(text)
 
     @property
     def exit_status(self) -> int:
@@ -65,11 +76,23 @@ class RunStopped(Exception):
         return 128 + self.signal_number
 
 
+class _StopNow(BaseException):
+    """Raised by the signal handler in the results phase (a BaseException, like
+    KeyboardInterrupt, so that no `except Exception` on the way swallows it)."""
+
+    def __init__(self, signal_number: int):
+        super().__init__(signal_number)
+        self.signal_number = signal_number
+
+
 class _StopRequest:
-    """Turns SIGINT/SIGTERM into a flag the loop checks between generations."""
+    """Turns SIGINT/SIGTERM into a flag the loop checks between generations, or, once
+    `immediate` is set (the results phase), into `_StopNow` at once. A second signal while a
+    stop is pending stops at once too."""
 
     def __init__(self):
         self.requested = False
+        self.immediate = False
         self.signal_number = None
         self._previous = {}
 
@@ -82,8 +105,10 @@ class _StopRequest:
         return self
 
     def _handle(self, signum, frame):
-        if self.requested:  # a second Ctrl-C: stop now
-            raise KeyboardInterrupt
+        if self.requested and signum == signal.SIGINT and not self.immediate:
+            raise KeyboardInterrupt  # a second Ctrl-C: stop now
+        if self.immediate:
+            raise _StopNow(self.signal_number or signum)
         self.requested, self.signal_number = True, signum
 
     def __exit__(self, *exc):
@@ -245,9 +270,12 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         render: bool = False, log=print) -> Path:
     """Run (or resume) the evolution described by `config` in `out_dir`; returns the folder.
 
-    Every setting is checked before anything is written; a new run saves a checkpoint of
-    generation 0 before compiling, so it can be resumed from the moment it exists. A run
-    stopped by SIGINT or SIGTERM saves a checkpoint and its results, then raises RunStopped.
+    Every setting is checked before anything is written, and the folder is locked
+    (`pinojax.io.lock`) before the first write: a second process writing it is refused. A new
+    run saves a checkpoint of generation 0 before compiling, so it can be resumed from the
+    moment it exists; one that fails before that removes what it wrote. A run stopped by
+    SIGINT or SIGTERM saves a checkpoint and its results, then raises RunStopped; a stop while
+    the results are written raises RunStopped too, and `--resume` writes them again.
     """
     out_dir = Path(out_dir)
     _check_processes(config.devices)
@@ -258,58 +286,86 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     problem = problems.make(config)
     selection.get(config.ga.selection)
     check_memory(config, problem)
+    lock = RunFolderLock(out_dir)
+    try:
+        opened = _open(config, problem, out_dir, resume, lock if primary else None, log)
+        if opened is None:
+            return out_dir
+        checkpointer, start, state, history = opened
+        return _evolve(config, problem, out_dir, checkpointer, start, state, history,
+                       progress=progress and primary, render=render and primary,
+                       primary=primary, log=log)
+    finally:
+        lock.release()
+
+
+def _open(config, problem, out_dir: Path, resume: bool, lock, log):
+    """The checkpointer, first generation, state and history of the run: a new one (its folder
+    created and its generation 0 saved) or the one `out_dir` holds. None when a resume has
+    nothing to do."""
+    primary = lock is not None
     sharding = state_sharding(config.devices, config.ga)
     metadata = config.fingerprint(problem.fingerprint())
-    checkpointer = None
-    fresh = None if resume else initial_state(config, problem)  # reads --initial-population
-
     if resume:
+        if primary:
+            lock.acquire()
         checkpointer = Checkpointer(out_dir, metadata)
         if not (out_dir / "config.json").is_file():
             raise CheckpointError(f"{out_dir} is not a pinojax run folder (no config.json)")
         if not checkpointer.generations():
             log(f"warning: {out_dir} has no checkpoint yet (stopped before its first one): "
                 "starting it over from generation 0")
-            resume = False
             if primary:
                 results.clear_history(out_dir)
-    if resume:
+            state = place(initial_state(config, problem), sharding)
+            checkpointer.save(0, state)
+            return checkpointer, 0, state, []
         # The state comes from the checkpoint: the template only gives the shapes.
         template = _initial_states(config.seed, config.seeds, config.ga,
                                    problem.genome.size, len(problem.objectives))
         start, state = checkpointer.restore(template)
-        if start >= config.generations:
-            log(f"warning: {out_dir} is at generation {start} already, not before "
-                f"--generations {config.generations}: nothing to do")
-            checkpointer.close()
-            return out_dir
         history = results.read_history(out_dir, before_generation=start) if primary else []
-        if primary and start > 0 and not history:
-            log(f"warning: {out_dir / results.HISTORY} is missing or empty: the history of "
-                f"generations 0-{start - 1} is lost, it restarts at generation {start}")
-        log(f"resuming {out_dir} at generation {start} of {config.generations}")
-        if primary:
-            results.write_config(out_dir, config.to_dict())
-        state = place(state, sharding)
-    elif checkpointer is not None:  # a folder without checkpoints, started over
-        start, history = 0, []
-        state = place(initial_state(config, problem), sharding)
-        checkpointer.save(0, state)
-    else:
-        error = None
-        if primary:
-            try:
-                results.create_run_folder(out_dir, config.to_dict())
-            except (FileExistsError, PermissionError) as caught:
-                error = caught
-        if _any_process(error is not None):  # also waits for the folder
-            raise error or FileExistsError(f"process 0 could not create the run folder "
-                                           f"{out_dir}; see its message")
+        if start >= config.generations:
+            if not primary or results.results_whole(out_dir, start):
+                log(f"warning: {out_dir} is at generation {start} already, not before "
+                    f"--generations {config.generations}: nothing to do")
+                checkpointer.close()
+                return None
+            log(f"{out_dir} is at generation {start}: writing its results, which are "
+                "missing, incomplete or older than its last checkpoint")
+        else:
+            if primary and start > 0 and not history:
+                log(f"warning: {out_dir / results.HISTORY} is missing or empty: the history "
+                    f"of generations 0-{start - 1} is lost, it restarts at generation {start}")
+            log(f"resuming {out_dir} at generation {start} of {config.generations}")
+            if primary:
+                results.write_config(out_dir, config.to_dict())
+        return checkpointer, start, place(state, sharding), history
+
+    fresh = initial_state(config, problem)  # reads --initial-population
+    error, created = None, False
+    if primary:
+        try:
+            created = results.create_run_folder(out_dir, config.to_dict(), lock)
+        except (FileExistsError, PermissionError, RunFolderBusy) as caught:
+            error = caught
+    if _any_process(error is not None):  # also waits for the folder
+        raise error or FileExistsError(f"process 0 could not create the run folder "
+                                       f"{out_dir}; see its message")
+    try:
         checkpointer = Checkpointer(out_dir, metadata)
-        start, history = 0, []
         state = place(fresh, sharding)
         checkpointer.save(0, state)  # resumable from the start, even if compiling fails
+    except BaseException:
+        if primary:
+            results.remove_new_run(out_dir, created, lock)
+        raise
+    return checkpointer, 0, state, []
 
+
+def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, history, *,
+            progress: bool, render: bool, primary: bool, log) -> Path:
+    """The generations from `start` to `config.generations`, then the results phase."""
     compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices)
     log(f"{'reused' if compile_time.reused else 'compiled'} the generation step "
         f"{'compiled earlier in this process ' if compile_time.reused else ''}in "
@@ -318,7 +374,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         f"{config.seeds} x {config.ga.population_size} genomes on {config.devices} "
         f"{jax.devices()[0].platform} device(s))")
 
-    bar = _progress_bar(progress and primary, start, config.generations)
+    bar = _progress_bar(progress, start, config.generations)
     generation = start
     with _StopRequest() as stop:
         while generation < config.generations and not _any_process(stop.requested):
@@ -338,9 +394,27 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
                    if generation < config.generations else None)
         if stopped is not None:
             checkpointer.save(generation, state)
-    if bar is not None:
-        bar.close()
-    checkpointer.close()
+        if bar is not None:
+            bar.close()
+        checkpointer.close()
+        stop.immediate = True  # from here a signal stops at once; --resume redoes the results
+        try:
+            _results_phase(compiled, state, generation, config, problem, out_dir, history,
+                           render=render and stopped is None, primary=primary, log=log)
+        except _StopNow as now:
+            written = results.results_generation(out_dir) == generation
+            raise RunStopped(out_dir, generation, now.signal_number,
+                             phase="show" if written else "results") from None
+    if stopped is not None:
+        raise stopped
+    return out_dir
+
+
+def _results_phase(compiled, state, generation: int, config, problem, out_dir: Path, history,
+                   *, render: bool, primary: bool, log) -> None:
+    """best/, population.json, figures (`results.write_results`) and, with `render`, what the
+    problem shows (the biped's video); every process takes part in the final screening."""
+    _faults.point("results:start")
     screen = final_screen(compiled, state, generation, config, problem)
     if jax.process_count() > 1:  # process 0 writes the results: every process sends its shards
         state = dataclasses.replace(
@@ -348,12 +422,11 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         if screen is not None:
             screen = multihost_utils.process_allgather(screen, tiled=True)
     if primary:
-        results.write_results(out_dir, problem, state, history, config, screen=screen)
-        if render and stopped is None:  # the biped skips its video where OpenGL is missing
+        results.write_results(out_dir, problem, state, history, config, screen=screen,
+                              generation=generation)
+        _faults.point("results:written")
+        if render:  # the biped skips its video where OpenGL is missing
             problem.show(out_dir, video=True, log=log)
-    if stopped is not None:
-        raise stopped
-    return out_dir
 
 
 def final_screen(compiled, state, generation: int, config: RunConfig, problem):
@@ -387,6 +460,7 @@ def _update_bar(bar, rows, wall):
     bar.update(1)
 
 
-def load_config(run_dir) -> RunConfig:
-    """The RunConfig saved in a run folder; a one-line ValueError if it is not a run."""
-    return RunConfig.load(run_dir)
+def load_config(run_dir, *, problem: str | None = None) -> RunConfig:
+    """The RunConfig saved in a run folder; a one-line ValueError if it is not a run, or if it
+    names a plug-in problem other than `problem` (`RunConfig.load`)."""
+    return RunConfig.load(run_dir, problem=problem)

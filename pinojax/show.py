@@ -36,7 +36,7 @@ import numpy as np
 
 from pinojax import replay
 from pinojax.config import RunConfig
-from pinojax.io import results
+from pinojax.io import mjcf, results
 from pinojax.io.checkpoint import CheckpointError
 from pinojax.problems.coevolution import LAYOUT, problem_for
 
@@ -79,6 +79,7 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     if not folder.is_dir():
         raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
     config = RunConfig.load(folder)
+    results.check_results(folder)
     best = results.load_best(folder, best_dir)
     genes = best.get("genes")
     size = LAYOUT.size
@@ -89,25 +90,13 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
                               f"robot (expected 'genes', a list of {size} numbers, and "
                               "'episode')")
     path = folder / best_dir / "trajectory.npz"
-    if not path.is_file():
-        raise CheckpointError(f"{folder} has no best/trajectory.npz; has the run finished?")
-    try:
-        with np.load(path) as npz:
-            trajectory = {k: npz[k] for k in npz.files}
-    except Exception as error:  # a truncated zip raises zipfile.BadZipFile, EOFError, ...
-        raise CheckpointError(f"{path} is not a readable trajectory "
-                              f"({type(error).__name__}: {error})") from None
-    missing = {"time_s", "qpos", "joint_angles_rad", "foot_force_per_weight",
-               "alive"} - set(trajectory)
-    if missing:
-        raise CheckpointError(f"{path} lacks {', '.join(sorted(missing))}")
+    trajectory = results.load_trajectory(
+        path, ("time_s", "qpos", "joint_angles_rad", "foot_force_per_weight", "alive"))
     xml = folder / best_dir / "robot.xml"
-    if not xml.is_file():
-        raise CheckpointError(f"{folder} has no best/robot.xml")
     try:
-        mj_model = mujoco.MjModel.from_xml_path(str(xml))
+        mj_model = mjcf.load_model(xml)
     except ValueError as error:
-        raise CheckpointError(f"{xml} does not compile ({str(error).splitlines()[0]})") from None
+        raise CheckpointError(str(error)) from None
     if trajectory["qpos"].ndim != 2 or trajectory["qpos"].shape[1] != mj_model.nq:
         raise CheckpointError(f"{path} holds qpos of shape {trajectory['qpos'].shape}, "
                               f"not (T, {mj_model.nq}) for {xml.name}")

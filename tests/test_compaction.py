@@ -51,23 +51,25 @@ def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
              "--no-progress", "--no-compile-cache"]
     folder = tmp_path / "run"
     assert cli.coevolve_main([*flags, "--generations", "2", "--out", str(folder)]) == 0
-    args = cli.parse_coevolve(["--resume", str(folder), "--generations", "3",
+    plugin = ["--problem", "zdt_problem:make"]
+    args = cli.parse_coevolve(["--resume", str(folder), *plugin, "--generations", "3",
                                "--compaction", "1"])
     assert cli._resumed_config(args).sim.compaction == 1
     # A resumable flag at its default value counts when it is given (also as --flag=value): a
     # run of 2 generations goes on to the default 300.
-    argv = ["--resume", str(folder), "--generations", "300", "--compaction=0"]
+    argv = ["--resume", str(folder), *plugin, "--generations", "300", "--compaction=0"]
     resumed = cli._resumed_config(cli.parse_coevolve(argv), argv)
     assert (resumed.generations, resumed.sim.compaction) == (300, 0)
-    assert cli._resumed_config(cli.parse_coevolve(["--resume", str(folder)])).generations == 2
-    assert cli.coevolve_main(["--resume", str(folder), "--generations", "3", "--compaction",
-                              "1", "--no-progress", "--no-compile-cache"]) == 0
+    assert cli._resumed_config(cli.parse_coevolve(["--resume", str(folder), *plugin])
+                               ).generations == 2
+    assert cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "3",
+                              "--compaction", "1", "--no-progress", "--no-compile-cache"]) == 0
     # config.json says what the run does now (it is what the next resume starts from).
-    saved = RunConfig.load(folder)
+    saved = RunConfig.load(folder, problem="zdt_problem:make")
     assert (saved.generations, saved.sim.compaction) == (3, 1)
     with pytest.raises(SystemExit):
-        cli.coevolve_main(["--resume", str(folder), "--generations", "4", "--episode-s", "2",
-                           "--no-progress"])
+        cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "4",
+                           "--episode-s", "2", "--no-progress"])
     err = capsys.readouterr().err
     assert "--episode-s cannot be changed when resuming (only --generations, --devices, " \
            "--compaction)" in err, err

@@ -99,7 +99,7 @@ def test_best_is_the_candidate_whose_replays_score_best(full_run, capsys):
     # Unpushed and in float64, a genome scores alone as it did in its batch.
     np.testing.assert_allclose(alone, [float(c["batch_walk"]) for c in candidates], rtol=1e-9)
     # The command line's summary says which candidate best/ is.
-    cli._print_summary(full_run)
+    cli._print_summary(full_run, runner.load_config(full_run))
     origin = ("the evolution's best" if chosen["source"] == "best"
               else f"row {chosen['row']} of the final population")
     assert (f"best/ is {origin} of seed 0, chosen among {len(candidates)} candidates"

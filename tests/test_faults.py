@@ -48,6 +48,7 @@ def workspace(tmp_path_factory):
 
 # (flags, words the one line must contain). Each case runs `coevolve` with --out
 # <workspace>/new-run appended unless it names its own --out or --resume.
+PLUGIN = ["--problem", "zdt_problem:make"]  # a run folder names a plug-in: the command line too
 CASES = [
     (["--no-such-flag"], "Unrecognized options: --no-such-flag"),
     (["--pop", "1"], "population_size must be a number in [2, 100000000], got 1"),
@@ -58,6 +59,8 @@ CASES = [
     (["--compaction", "9"], "compaction must be a number in [0, 8], got 9"),
     (["--islands", "4", "--migrate-every", "-1"], "migrate_every must be a number in [0"),
     (["--resume", "{ws}/run", "--islands", "2"], "--islands is a setting of a new run"),
+    (["--resume", "{ws}/run"], "names the plug-in problem 'zdt_problem:make', code from outside"),
+    (["--resume", "{ws}/run", "--problem", "os:system"], "give --problem zdt_problem:make"),
     (["--pop", "8", "--archive-size", "8"], "archive_size must be a number in [0, 7], got 8"),
     (["--objectives", "movability,nope"], "unknown objective nope"),
     (["--mutation-rate", "1.5"], "mutation_rate must be a number in [0.0, 1.0], got 1.5"),
@@ -109,8 +112,8 @@ CASES = [
     (["--resume", "{ws}/missing"], "missing is not a pinojax run folder (no config.json)"),
     (["--resume", "{ws}/file.txt"], "file.txt is not a pinojax run folder"),
     (["--resume", "{ws}/garbage"], "config.json is not a readable pinojax config"),
-    (["--resume", "{ws}/run", "--pop", "9"], "cannot be changed when resuming"),
-    (["--resume", "{ws}/run", "--out", "{ws}/elsewhere"], "--out cannot be changed"),
+    (["--resume", "{ws}/run", "--pop", "9", *PLUGIN], "cannot be changed when resuming"),
+    (["--resume", "{ws}/run", "--out", "{ws}/elsewhere", *PLUGIN], "--out cannot be changed"),
     (["--num-processes", "0"], "--num-processes must be at least 1, got 0"),
     (["--num-processes", "2", "--process-id", "3"], "--process-id must be in [0, 2), got 3"),
 ]
@@ -138,7 +141,7 @@ def test_there_are_at_least_40_cases():
 def test_resume_with_nothing_to_do_warns_and_changes_nothing(workspace, capsys):
     before = snapshot(workspace / "run")
     assert cli.coevolve_main(["--resume", str(workspace / "run"), "--generations", "1",
-                              "--no-progress", "--no-render"]) == 0
+                              *PLUGIN, "--no-progress", "--no-render"]) == 0
     out = capsys.readouterr().out
     assert "is at generation 2 already, not before --generations 1: nothing to do" in out
     assert "compiled" not in out
@@ -153,8 +156,8 @@ def test_results_written_again_drop_what_showed_the_former_best(workspace, tmp_p
     for path in stale:
         path.parent.mkdir(exist_ok=True)
         path.write_text("of the former best")
-    assert cli.coevolve_main(["--resume", str(run), "--generations", "3", "--no-progress",
-                              "--no-render"]) == 0
+    assert cli.coevolve_main(["--resume", str(run), "--generations", "3", *PLUGIN,
+                              "--no-progress", "--no-render"]) == 0
     assert [path for path in stale if path.exists()] == []
     assert (run / "best" / "genome.json").is_file()
 
@@ -231,7 +234,7 @@ def test_sigkill_at_any_moment_then_resume_equals_the_uninterrupted_run(
     process.kill()
     process.wait(timeout=60)
     resumed = subprocess.run([sys.executable, "-m", "pinojax", "coevolve", "--resume",
-                              str(folder), "--no-progress", "--no-render"],
+                              str(folder), *PLUGIN, "--no-progress", "--no-render"],
                              capture_output=True, text=True, env=_env(), timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert _history(folder) == _history(uninterrupted)
@@ -249,3 +252,223 @@ def test_sigkill_at_any_moment_then_resume_equals_the_uninterrupted_run(
 ])
 def test_tyro_messages_become_one_line(text):
     assert cli._one_line(text) == "Error parsing config.sim: timestep_s must be a number"
+
+
+# A run folder is data
+
+
+def test_a_run_folder_never_imports_the_code_its_config_names(workspace, tmp_path, monkeypatch,
+                                                               capsys):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    saved = json.loads((run / "config.json").read_text())
+    saved["config"]["problem"] = "recorder_problem:make"
+    (run / "config.json").write_text(json.dumps(saved))
+    mark = tmp_path / "imported"
+    monkeypatch.setenv("PINOJAX_RECORDER_MARK", str(mark))
+    monkeypatch.delitem(sys.modules, "recorder_problem", raising=False)
+    for command in (lambda: cli.coevolve_main(["--resume", str(run), "--generations", "5",
+                                               "--no-progress", "--no-render"]),
+                    lambda: cli.main(["show", str(run)])):
+        with pytest.raises(SystemExit) as exit_info:
+            command()
+        err = capsys.readouterr().err.strip()
+        assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
+        assert "never loads code by itself: give --problem recorder_problem:make" in err, err
+    assert "recorder_problem" not in sys.modules and not mark.exists()
+    # Named on the command line, the plug-in is loaded (so the recorder does record)
+    assert cli.main(["show", str(run), "--problem", "recorder_problem:make"]) == 0
+    assert mark.read_text() == "imported"
+
+
+# The results phase, locks and a full disk, in real processes
+
+
+def _same_results(folder, reference) -> None:
+    """The results of `folder` are those of `reference` (every file its results.json lists,
+    figures aside) and so is its history."""
+    listed = json.loads((reference / "results.json").read_text())["files"]
+    names = [name for name in listed if not name.endswith(".png")]
+    assert "best/genome.json" in names and "population.json" in names
+    for name in names:
+        assert (folder / name).read_bytes() == (reference / name).read_bytes(), name
+    assert _history(folder) == _history(reference)
+
+
+@pytest.mark.parametrize("point, sig", [
+    ("results:start", "SIGTERM"), ("results:moving", "SIGTERM"), ("results:staged", "SIGKILL"),
+    ("results:moving", "SIGKILL"), ("results:written", "SIGKILL")])
+def test_a_stop_in_the_results_phase_then_resume_writes_the_uninterrupted_results(
+        uninterrupted, tmp_path, point, sig):
+    from pinojax.io import results
+
+    folder = tmp_path / "run"
+    stopped = subprocess.run(
+        [sys.executable, "-m", "pinojax", "coevolve", *ZDT, "--generations", str(GENERATIONS),
+         "--checkpoint-every", "7", "--out", str(folder)], capture_output=True, text=True,
+        env=dict(_env(), PINOJAX_FAULT=f"{point}:{sig}"), timeout=300)
+    if sig == "SIGTERM":
+        assert stopped.returncode == 143, stopped.stderr
+        last = stopped.stderr.strip().splitlines()[-1]
+        assert last.startswith("coevolve: stopped by SIGTERM while writing the results of "
+                               f"generation {GENERATIONS}; finish them with --resume"), last
+    else:
+        assert stopped.returncode == -signal.SIGKILL, stopped.stderr
+    if point == "results:written":  # killed after results.json: the results are whole
+        results.check_results(folder)
+    else:
+        with pytest.raises(results.ResultsIncomplete, match="--resume"):
+            results.check_results(folder)
+    resumed = subprocess.run([sys.executable, "-m", "pinojax", "coevolve", "--resume",
+                              str(folder), *PLUGIN, "--no-progress", "--no-render"],
+                             capture_output=True, text=True, env=_env(), timeout=300)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    results.check_results(folder)
+    _same_results(folder, uninterrupted)
+    assert not list(folder.glob(".results-*")) and not (folder / ".lock").exists()
+
+
+def test_two_new_runs_on_one_folder_one_runs_and_one_is_refused(uninterrupted, tmp_path):
+    folder = tmp_path / "run"
+    runs = [_coevolve("--generations", str(GENERATIONS), "--checkpoint-every", "7",
+                      "--out", str(folder)) for _ in range(2)]
+    statuses = [run.wait(timeout=300) for run in runs]
+    assert sorted(statuses) == [0, 2], statuses
+    refused = runs[statuses.index(2)].stderr.read().strip()
+    assert len(refused.splitlines()) == 1, refused
+    assert "already holds a run" in refused or "is in use by process" in refused, refused
+    _same_results(folder, uninterrupted)
+
+
+def test_a_second_resume_of_a_folder_in_use_is_refused_naming_the_holder(tmp_path):
+    folder = tmp_path / "run"
+    assert _coevolve("--generations", "5", "--out", str(folder)).wait(timeout=300) == 0
+    first = subprocess.Popen([sys.executable, "-m", "pinojax", "coevolve", "--resume",
+                              str(folder), *PLUGIN, "--generations", "1000000",
+                              "--no-progress", "--no-render"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env=_env())
+    _wait_for(first, "the generation step")
+    second = subprocess.run([sys.executable, "-m", "pinojax", "coevolve", "--resume",
+                             str(folder), *PLUGIN, "--generations", "1000000",
+                             "--no-progress", "--no-render"],
+                            capture_output=True, text=True, env=_env(), timeout=300)
+    first.send_signal(signal.SIGTERM)
+    assert first.wait(timeout=120) == 143
+    assert second.returncode == 2, second.stderr
+    assert second.stderr.strip() == (f"coevolve: error: {folder} is in use by process "
+                                     f"{first.pid} (a run, resume or show writing it); wait "
+                                     "for it to end")
+    keys = [(row["generation"], row["seed"]) for row in _history(folder)]
+    assert len(keys) == len(set(keys)) and len(keys) > 5
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 400 KiB tmpfs (where this process may mount one) that `grow()` enlarges."""
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)],
+                          capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip() or made.returncode}")
+    try:
+        yield mount, lambda: subprocess.run(
+            ["mount", "-o", "remount,size=64m", str(mount)], check=True)
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], capture_output=True)
+
+
+def test_a_full_disk_is_a_few_lines_and_the_run_resumes_once_space_is_back(
+        uninterrupted, small_disk):
+    mount, grow = small_disk
+    folder = mount / "run"
+    full = subprocess.run(
+        [sys.executable, "-m", "pinojax", "coevolve", *ZDT, "--generations", "3000",
+         "--checkpoint-every", "7", "--out", str(folder)], capture_output=True, text=True,
+        env=_env(), timeout=300)
+    assert full.returncode == 2, full.stderr[-2000:]
+    err = full.stderr.strip().splitlines()
+    assert 1 <= len(err) <= 3 and "No space left on device" in err[-1], err
+    grow()
+    resumed = subprocess.run([sys.executable, "-m", "pinojax", "coevolve", "--resume",
+                              str(folder), *PLUGIN, "--no-progress", "--no-render"],
+                             capture_output=True, text=True, env=_env(), timeout=300)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    history = _history(folder)
+    assert [int(row["generation"]) for row in history] == list(range(3000))
+    assert history[:GENERATIONS] == _history(uninterrupted)
+
+
+# experiments/pino_controller.py and `show` under the same discipline
+
+PINO_CASES = [
+    (["--starts", "x"], "--starts needs an integer, got 'x'"),
+    (["--starts", "0"], "--starts must be at least 1"),
+    (["--push-m-s", "nan"], "--push-m-s in [0, 10]"),
+    (["--preset", "fast"], "unknown preset 'fast'; choose one of paper, default, quick"),
+    (["--problem", "coevolution"], "unknown problem 'coevolution'"),
+    (["--export", "{ws}/run"], "--export needs --out DIR"),
+    (["--compare-only", "{ws}/missing"], "holds no finished run (no best/genome.json)"),
+    (["--compare-only", "{ws}/run"], "names the plug-in problem 'zdt_problem:make'"),
+    (["--resume", "{ws}/run"], "names the plug-in problem 'zdt_problem:make'"),
+    (["--resume", "{ws}/garbage"], "config.json is not a readable pinojax config"),
+    (["--resume"], "--resume needs a value"),
+]
+
+
+@pytest.mark.parametrize("flags, words", PINO_CASES, ids=[" ".join(c[0]) for c in PINO_CASES])
+def test_pino_controller_bad_input_is_one_line_exit_2(workspace, capsys, flags, words):
+    from conftest import load_experiment
+
+    script = load_experiment("pino_controller")
+    before = snapshot(workspace)
+    assert script.main([f.format(ws=workspace) for f in flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("pino_controller: error: "), err
+    assert words in err, err
+    assert snapshot(workspace) == before
+
+
+SHOW_CASES = [
+    (["{ws}/missing"], "missing is not a pinojax run folder (no such folder)"),
+    (["{ws}/file.txt"], "file.txt is not a pinojax run folder"),
+    (["{ws}/garbage"], "config.json is not a readable pinojax config"),
+    (["{ws}/notempty"], "notempty is not a pinojax run folder (no config.json)"),
+]
+
+
+@pytest.mark.parametrize("flags, words", SHOW_CASES, ids=[" ".join(c[0]) for c in SHOW_CASES])
+def test_show_bad_input_is_one_line_exit_2(workspace, capsys, flags, words):
+    before = snapshot(workspace)
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["show", *[f.format(ws=workspace) for f in flags]])
+    err = capsys.readouterr().err.strip()
+    assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
+    assert words in err, err
+    assert snapshot(workspace) == before
+
+
+def test_show_refuses_results_that_results_json_does_not_vouch_for(workspace, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    genome = run / "best" / "genome.json"
+    genome.write_text(genome.read_text().replace('"seed": 0', '"seed": 7'))
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["show", str(run), *PLUGIN])
+    err = capsys.readouterr().err.strip()
+    assert exit_info.value.code == 2, err
+    assert err == (f"pinojax: error: {genome} is missing or is not the file the run wrote; "
+                   f"finish them with --resume {run}")
+
+
+def test_a_run_folder_lock_is_exclusive_and_a_dead_holders_file_does_not_block(tmp_path):
+    from pinojax.io.lock import RunFolderBusy, RunFolderLock
+
+    (tmp_path / ".lock").write_text("999999\n")  # left by a process that was killed
+    with RunFolderLock(tmp_path) as held:
+        assert held.held and (tmp_path / ".lock").read_text() == f"{os.getpid()}\n"
+        with pytest.raises(RunFolderBusy, match=f"in use by process {os.getpid()} "):
+            RunFolderLock(tmp_path).acquire()
+    assert not (tmp_path / ".lock").exists()
+    RunFolderLock(tmp_path).acquire().release()  # free again

@@ -36,8 +36,8 @@ for algorithm in json.loads(sys.argv[3]):
     run = out + "/" + algorithm
     assert cli.coevolve_main(flags + ["--generations", "6", "--out", run + "/whole"]) == 0
     assert cli.coevolve_main(flags + ["--generations", "3", "--out", run + "/split"]) == 0
-    assert cli.coevolve_main(["--resume", run + "/split", "--generations", "6", "--no-progress",
-                              "--no-render"]) == 0
+    assert cli.coevolve_main(["--resume", run + "/split", "--problem", "zdt_problem:make",
+                              "--generations", "6", "--no-progress", "--no-render"]) == 0
 loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.rollout",
                                                   "pinojax.problems.coevolution", "pinojax.show"))]
 print("LOADED", json.dumps(loaded))
@@ -254,3 +254,19 @@ def test_a_front_is_written_as_distinct_designs_with_their_gait_and_walkers(tmp_
     results.write_front(tmp_path, Walkers(), genomes[3:4], fitness[3:4], seed=0)
     assert not list((tmp_path / "front").glob("member-*"))
     assert not (tmp_path / "front" / "walking_end").exists()
+
+
+def test_an_exported_trajectory_keeps_every_tenth_step_and_the_last(tmp_path):
+    from pinojax.io import results
+
+    path = tmp_path / "trajectory.npz"
+    qpos = np.arange(25 * 3, dtype=np.float32).reshape(25, 3)
+    np.savez_compressed(path, time_s=np.arange(1, 26) * 1e-3, qpos=qpos,
+                        alive=np.arange(25) < 22, episode_s=np.float32(0.025))
+    results.thin_trajectory(path)
+    thinned = results.load_trajectory(path)
+    rows = [0, 10, 20, 24]
+    np.testing.assert_array_equal(thinned["qpos"], qpos[rows])
+    np.testing.assert_allclose(thinned["time_s"], np.array(rows) * 1e-3 + 1e-3)
+    np.testing.assert_array_equal(thinned["alive"], [True, True, True, False])
+    assert thinned["episode_s"] == np.float32(0.025)  # not a per-step array: kept

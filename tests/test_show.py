@@ -177,6 +177,6 @@ def test_a_run_without_its_trajectory_is_a_one_line_error(shown, tmp_path):
     (partial / "best").mkdir(parents=True)
     for name in ("config.json", "best/genome.json"):
         (partial / name).write_bytes((folder / name).read_bytes())
-    with pytest.raises(CheckpointError, match="no best/trajectory.npz") as error:
+    with pytest.raises(CheckpointError, match="best has no trajectory.npz") as error:
         show.show(partial)
     assert len(str(error.value).splitlines()) == 1

@@ -92,6 +92,7 @@ class Checkpointer:
             raise ValueError(f"max_to_keep must be at least 1 or None, got {max_to_keep}")
         self.run_dir = pathlib.Path(run_dir).absolute()  # orbax needs absolute paths
         self.directory = self.run_dir / CHECKPOINTS_FOLDER
+        self.log_path = self.run_dir / ORBAX_LOG
         self.metadata = _normalize_metadata(metadata)
         options = ocp.CheckpointManagerOptions(
             preservation_policy=ocp.checkpoint_managers.LatestN(max_to_keep),
@@ -101,14 +102,14 @@ class Checkpointer:
             create=False,
             cleanup_tmp_directories=False,
         )
-        with _quiet_orbax():
+        with _quiet_orbax(self.log_path):
             self._manager = ocp.CheckpointManager(
                 self.directory, options=options, item_names=_ITEM_NAMES
             )
 
     def generations(self) -> list[int]:
         """The generations with a checkpoint folder on disk, oldest first (unverified)."""
-        with _quiet_orbax():
+        with _quiet_orbax(self.log_path):
             self._manager.reload()
             return sorted(self._manager.all_steps())
 
@@ -144,7 +145,18 @@ class Checkpointer:
                 f" {generation} replaces what an earlier run of this folder wrote after it",
                 stacklevel=2,
             )
-        with _quiet_orbax():
+        try:
+            self._save(generation, existing, arrays, manifest)
+        except Exception as error:  # orbax and tensorstore raise bare Exception and others
+            for leftover in self.directory.glob(f"{generation}{ocp.path.step.TMP_DIR_SUFFIX}*"):
+                shutil.rmtree(leftover, ignore_errors=True)
+            report = f" (orbax's report: {self.log_path})" if self.log_path.is_file() else ""
+            raise CheckpointError(f"cannot write the checkpoint of generation {generation} in "
+                                  f"{self.directory}: {_brief(error)}{report}") from None
+        return self.directory / str(generation)
+
+    def _save(self, generation: int, existing: list[int], arrays: dict, manifest: dict) -> None:
+        with _quiet_orbax(self.log_path):
             for step in [step for step in existing if step >= generation]:
                 self._manager.delete(step)
             self._manager.save(
@@ -160,7 +172,6 @@ class Checkpointer:
             )
             self._manager.wait_until_finished()
             self._manager.check_for_errors()
-        return self.directory / str(generation)
 
     def restore(self, template: State, *, generation: int | None = None) -> tuple[int, State]:
         """Restores the newest usable checkpoint (or exactly ``generation``) into ``template``.
@@ -218,7 +229,7 @@ class Checkpointer:
 
     def close(self) -> None:
         """Waits for any pending work of the orbax manager and releases it."""
-        with _quiet_orbax():
+        with _quiet_orbax(self.log_path):
             self._manager.close()
 
     def __enter__(self) -> "Checkpointer":
@@ -231,7 +242,7 @@ class Checkpointer:
         """Reads one checkpoint into the template's leaves (in flattening order)."""
         # Read and check the JSON items
         try:
-            with _quiet_orbax():
+            with _quiet_orbax(self.log_path):
                 items = self._manager.restore(
                     step,
                     args=ocp.args.Composite(
@@ -255,7 +266,7 @@ class Checkpointer:
         # Read the arrays
         abstract = {name: _abstract_leaf(leaf) for name, leaf in named_template.items()}
         try:
-            with _quiet_orbax():
+            with _quiet_orbax(self.log_path):
                 restored = self._manager.restore(
                     step,
                     args=ocp.args.Composite(**{_STATE_ITEM: ocp.args.StandardRestore(abstract)}),
@@ -476,15 +487,42 @@ def _brief(error: BaseException) -> str:
     return f"{type(error).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
 
 
+#: Where orbax's own error reports of a run go (its tracebacks), instead of the terminal.
+ORBAX_LOG = "orbax.log"
+
+
+class _DivertToFile(logging.Filter):
+    """Drops every record from the terminal, appending those of ERROR and above to a file (its
+    writes may fail too, on a full disk: then the records are lost, quietly)."""
+
+    def __init__(self, path: pathlib.Path | None):
+        super().__init__()
+        self.path = path
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if self.path is not None and record.levelno >= logging.ERROR:
+            try:
+                with open(self.path, "a") as f:
+                    f.write(logging.Formatter("%(asctime)s %(levelname)s %(message)s")
+                            .format(record) + "\n")
+            except OSError:
+                pass
+        return False
+
+
 @contextlib.contextmanager
-def _quiet_orbax() -> Iterator[None]:
-    """Hides orbax's absl INFO/WARNING chatter during our calls; errors still show."""
+def _quiet_orbax(log_path: pathlib.Path | None = None) -> Iterator[None]:
+    """Keeps orbax's absl logging off the terminal during our calls: INFO and WARNING chatter
+    goes, errors (whose causes reach the caller as one-line exceptions) go to `log_path`."""
     logger = logging.getLogger("absl")
     level = logger.level
     logger.setLevel(max(level, logging.ERROR))
+    divert = _DivertToFile(log_path)
+    logger.addFilter(divert)
     try:
         yield
     finally:
+        logger.removeFilter(divert)
         logger.setLevel(level)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import typing
 import xml.etree.ElementTree as ElementTree
+from pathlib import Path
 
 import mujoco
 
@@ -58,3 +59,15 @@ def read_settings(mj_model) -> SimConfig:
         else:
             values[field] = kind(mj_model.numeric(name).data[0])
     return SimConfig(**values)
+
+
+def load_model(path) -> mujoco.MjModel:
+    """The MjModel of the MJCF file `path`; a one-line ValueError naming the file if it is
+    missing or does not compile (MuJoCo's own message runs over several lines)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path.parent} has no {path.name}")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as error:
+        raise ValueError(f"{path} does not compile ({' '.join(str(error).split())})") from None

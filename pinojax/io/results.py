@@ -14,6 +14,9 @@
       seeds/seed-<k>/      the same for each seed of a run of several
       figures/fitness.png  best and mean fitness per generation (fig. 7), and the problem's own
       videos/, best/replay.json, figures/filmstrip.png, joints.png  what `show` draws of best/
+      results.json         written last by the results phase: the generation of the results
+                           above and each file's SHA-256 (`check_results`)
+      .lock                while a process writes the folder (`pinojax.io.lock`)
 
 This module knows no problem: what best/ holds and which figures besides the fitness plot are
 drawn is the problem's business.
@@ -22,6 +25,7 @@ drawn is the problem's business.
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 import shutil
@@ -32,8 +36,10 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
+from pinojax import _faults
 from pinojax.ga import algorithms
 from pinojax.io.checkpoint import CheckpointError
+from pinojax.io.lock import LOCK, RunFolderBusy
 
 HISTORY = "history.csv"
 
@@ -66,25 +72,55 @@ def versions() -> dict:
     return out
 
 
-def create_run_folder(out_dir, config: dict) -> Path:
-    """Create a new run folder with its config.json; refuses to touch an existing run."""
+def create_run_folder(out_dir, config: dict, lock=None) -> bool:
+    """Create a new run folder with its config.json, taking `lock` (a `RunFolderLock` of it)
+    first; refuses to touch an existing run. Returns whether the folder itself was created
+    (so that a run failing before its first checkpoint can remove what it wrote)."""
     out_dir = Path(out_dir)
     if (out_dir / "config.json").exists():
         raise FileExistsError(f"{out_dir} already holds a run; resume it with --resume {out_dir} "
                               "or choose another --out")
     if out_dir.exists() and not out_dir.is_dir():
         raise FileExistsError(f"{out_dir} is a file, not a folder; choose another --out")
+    created = not out_dir.exists()
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        if any(out_dir.iterdir()):
+        if lock is not None:
+            lock.acquire()
+        if (out_dir / "config.json").exists():  # a run started beside us got there first
+            raise FileExistsError(f"{out_dir} already holds a run; resume it with --resume "
+                                  f"{out_dir} or choose another --out")
+        if any(p.name != LOCK for p in out_dir.iterdir()):
             raise FileExistsError(f"{out_dir} is not empty; choose another --out")
         write_config(out_dir, config)
     except FileExistsError:
         raise
     except OSError as error:  # no permission, a read-only or virtual file system, a file on the way
+        if isinstance(error, RunFolderBusy):
+            raise
         raise OSError(f"cannot create the run folder {out_dir}: "
                       f"{error.strerror or error}") from None
-    return out_dir
+    return created
+
+
+def remove_new_run(out_dir, created: bool, lock=None) -> None:
+    """Undo `create_run_folder` for a run that failed before its first checkpoint: its files
+    go, then `lock`, and the folder too when the run created it, so that the same command can
+    run again."""
+    out_dir = Path(out_dir)
+    for name in ("config.json", "config.json.tmp", HISTORY, "checkpoints", "orbax.log"):
+        path = out_dir / name
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    if lock is not None:
+        lock.release()
+    if created:
+        try:
+            out_dir.rmdir()  # only if nothing else is there
+        except OSError:
+            pass
 
 
 def write_config(out_dir, config: dict) -> None:
@@ -109,16 +145,26 @@ def history_rows(generation: int, metrics: dict, wall_s: float) -> list[dict]:
     return rows
 
 
-def append_history(out_dir, rows: list[dict]) -> None:
-    path = Path(out_dir) / HISTORY
+def append_history(out_dir, rows: list[dict], *, name: str = HISTORY) -> None:
+    """Append `rows` to history.csv (or `name`; written with its header when new) and sync it
+    to disk; a failed write (a full disk) leaves the file as it was, with a one-line OSError."""
+    path = Path(out_dir) / name
     new = not path.exists()
-    with path.open("a", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        if new:
-            writer.writeheader()
-        writer.writerows(rows)
-        f.flush()
-        os.fsync(f.fileno())
+    size = 0 if new else path.stat().st_size
+    try:
+        with path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            if new:
+                writer.writeheader()
+            writer.writerows(rows)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as error:
+        try:
+            os.truncate(path, size)  # no half-written row for a resume to trip over
+        except OSError:
+            pass
+        raise OSError(f"cannot write {path}: {error.strerror or error}") from None
 
 
 def read_history(out_dir, before_generation: int | None = None) -> list[dict]:
@@ -137,9 +183,13 @@ def read_history(out_dir, before_generation: int | None = None) -> list[dict]:
     if before_generation is not None:
         kept = [i for i, r in enumerate(rows) if r["generation"] < before_generation]
         if len(kept) != len(rows):
-            path.unlink()
+            tmp = path.with_name(HISTORY + ".tmp")
+            tmp.unlink(missing_ok=True)
             if kept:
-                append_history(out_dir, [raw[i] for i in kept])
+                append_history(tmp.parent, [raw[i] for i in kept], name=tmp.name)
+            else:
+                tmp.touch()
+            os.replace(tmp, path)  # the old file stays whole until the new one is
         rows = [rows[i] for i in kept]
     return rows
 
@@ -176,9 +226,10 @@ def read_population(path, genome) -> np.ndarray:
     return genes
 
 
-def load_best(run_dir, best_dir: str = "best") -> dict:
+def load_best(run_dir, best_dir: str = "best", genome=None) -> dict:
     """best/genome.json (or `best_dir`'s) of a run; a one-line ValueError naming the file if it
-    is missing or not a JSON object."""
+    is missing or not a JSON object, or (given the problem's `genome` layout) if its `genes`
+    are not a list of that many numbers."""
     path = Path(run_dir) / best_dir / "genome.json"
     if not path.is_file():
         raise CheckpointError(f"{run_dir} has no {best_dir}/genome.json; has the run finished a "
@@ -189,7 +240,46 @@ def load_best(run_dir, best_dir: str = "best") -> dict:
         raise CheckpointError(f"cannot read {path}: {error}") from None
     if not isinstance(best, dict):
         raise CheckpointError(f"{path} is not a genome.json (a JSON object)")
+    genes = best.get("genes")
+    if genome is not None and (
+            not isinstance(genes, list) or len(genes) != genome.size
+            or not all(isinstance(g, (int, float)) and not isinstance(g, bool) for g in genes)):
+        raise CheckpointError(f"{path} holds no genome of this problem (expected 'genes', a "
+                              f"list of {genome.size} numbers)")
     return best
+
+
+def load_trajectory(path, required=("time_s", "qpos", "alive")) -> dict:
+    """The arrays of a trajectory.npz; a one-line CheckpointError (a ValueError) naming the
+    file if it is missing, unreadable (truncated, say) or lacks one of `required`."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path.parent} has no {path.name}; has the run finished?")
+    try:
+        with np.load(path) as npz:
+            trajectory = {k: npz[k] for k in npz.files}
+    except Exception as error:  # a truncated zip raises zipfile.BadZipFile, EOFError, ...
+        raise CheckpointError(f"{path} is not a readable trajectory "
+                              f"({type(error).__name__}: {error})") from None
+    missing = set(required) - set(trajectory)
+    if missing:
+        raise CheckpointError(f"{path} lacks {', '.join(sorted(missing))}")
+    return trajectory
+
+
+#: Exported trajectories (`experiments/*.py --export`) keep every THIN-th recorded step: 10 ms
+#: at the default 1 ms step, enough to replay and draw a gait, and a tenth of the bytes.
+THIN = 10
+
+
+def thin_trajectory(path, every: int = THIN) -> None:
+    """Keep every `every`-th row of each per-step array of trajectory.npz `path` (and the last
+    row, so that the episode's end stays), in place."""
+    record = load_trajectory(path, ("time_s",))
+    steps = len(record["time_s"])
+    rows = np.unique(np.r_[np.arange(0, steps, every), steps - 1])
+    np.savez_compressed(path, **{k: (v[rows] if v.ndim and len(v) == steps else v)
+                                 for k, v in record.items()})
 
 
 class Candidate(NamedTuple):
@@ -282,9 +372,16 @@ def write_selection(path, candidates: list[Candidate], scores: list[dict], chose
                              *(v for values in replayed for v in values), int(i == chosen)])
 
 
-def write_results(out_dir, problem, state, history: list[dict], config, screen=None) -> dict:
-    """best/, seeds/seed-<k>/ (several seeds only), population.json and figures/ of a run;
-    returns what best/genome.json holds.
+def write_results(out_dir, problem, state, history: list[dict], config, screen=None, *,
+                  generation: int | None = None) -> dict:
+    """best/, seeds/seed-<k>/ (several seeds only), population.json and figures/ of a run (and
+    pareto.csv and front/ of a multi-objective one); returns what best/genome.json holds.
+
+    They are written into a staging folder and moved into place together, then results.json
+    (`RESULTS`) records the generation they come from and each file's size and SHA-256: a run
+    killed while writing them leaves the previous results whole or a results.json that says
+    they are not complete (`check_results`), never a new genome.json beside an old
+    trajectory. `generation` is the generation of the state (the run's last checkpoint).
 
     best/ holds, of up to `config.best_candidates` genomes (`best_candidates`: the evolution's
     best, then the best scored of each seed's best and of the final populations, whose batched
@@ -296,6 +393,23 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     seed's best of the evolution.
     """
     out_dir = Path(out_dir)
+    staging = out_dir / _STAGING
+    _remove_tree(staging)
+    try:
+        best = _write_results_into(staging, problem, state, history, config, screen)
+        _faults.point("results:staged")
+        _publish(out_dir, staging, generation)
+    except OSError as error:  # a full disk, say: the message names the folder and the way on
+        where = f" ({error.filename})" if getattr(error, "filename", None) else ""
+        raise OSError(f"cannot write the results in {out_dir}{where}: "
+                      f"{error.strerror or error}; once that is fixed, finish them with "
+                      f"--resume {out_dir}") from None
+    finally:
+        _remove_tree(staging)
+    return best
+
+
+def _write_results_into(out_dir, problem, state, history, config, screen) -> dict:
     best_fitness = np.asarray(state.best_fitness)  # (S, K)
     replay = getattr(problem, "replay_fitness", None)
     count = config.best_candidates if replay is not None else 1
@@ -308,8 +422,6 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
         return problem.write_solution(folder, np.asarray(state.best_genome[seed]),
                                       best_fitness[seed], seed=config.seed + seed)
 
-    for name in SHOWN:
-        (out_dir / name).unlink(missing_ok=True)
     best = problem.write_solution(out_dir / "best", pick.genes, pick.fitness,
                                   seed=config.seed + pick.seed)
     if replay is not None:
@@ -331,6 +443,118 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
             write_front(folder, problem, *genomes_fitness, seed=config.seed + seed)
     write_figures(out_dir, history, problem)
     return best
+
+
+RESULTS = "results.json"
+"""What the results phase wrote last: the generation, whether complete, each file's digest."""
+_STAGING, _REPLACED = ".results-new", ".results-old"
+
+
+class ResultsIncomplete(ValueError):
+    """A run folder's results are missing, partial, edited or older than its checkpoint."""
+
+
+def _remove_tree(path: Path) -> None:
+    if path.is_dir():
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _digest(path: Path) -> dict:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
+
+
+def _write_json_atomically(path: Path, value) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w") as f:
+        json.dump(value, f, indent=1)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _publish(out_dir: Path, staging: Path, generation: int | None) -> None:
+    """Move everything in `staging` into `out_dir` (replacing what was there under the same
+    names, and dropping what `show` drew of the former results), then write results.json."""
+    entries = sorted(p.name for p in staging.iterdir())
+    files = {str(p.relative_to(staging)): _digest(p)
+             for p in sorted(staging.rglob("*")) if p.is_file()}
+    _write_json_atomically(out_dir / RESULTS, {"generation": generation, "complete": False})
+    replaced = out_dir / _REPLACED
+    _remove_tree(replaced)
+    replaced.mkdir()
+    for i, name in enumerate(entries):
+        if i == len(entries) // 2:
+            _faults.point("results:moving")
+        if (out_dir / name).exists():
+            os.replace(out_dir / name, replaced / name)
+        os.replace(staging / name, out_dir / name)
+    for name in SHOWN:  # drawn of the former best: `show` draws them again
+        (out_dir / name).unlink(missing_ok=True)
+    _write_json_atomically(out_dir / RESULTS, {"generation": generation, "complete": True,
+                                                "files": files})
+    _remove_tree(replaced)
+
+
+def results_generation(run_dir) -> int | None:
+    """The generation whose complete results the folder holds (per results.json), else None."""
+    try:
+        record = json.loads((Path(run_dir) / RESULTS).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("complete") is not True:
+        return None
+    return record.get("generation")
+
+
+def results_whole(run_dir, generation: int) -> bool:
+    """Whether the folder holds whole results (`check_results`) of `generation`."""
+    try:
+        check_results(run_dir)
+    except ResultsIncomplete:
+        return False
+    return results_generation(run_dir) == generation
+
+
+def last_checkpoint(run_dir) -> int | None:
+    """The newest generation with a checkpoint folder in `run_dir` (unverified), else None."""
+    steps = [int(p.name) for p in (Path(run_dir) / "checkpoints").glob("*") if p.name.isdigit()]
+    return max(steps, default=None)
+
+
+def check_results(run_dir) -> None:
+    """ResultsIncomplete (one line) unless the folder's results are whole: results.json says
+    complete, they are of the newest checkpoint's generation (where the folder has
+    checkpoints), and every file it lists has its recorded size and digest. A folder written
+    before results.json existed passes when it has best/genome.json."""
+    run_dir = Path(run_dir)
+    generation = last_checkpoint(run_dir)
+    path = run_dir / RESULTS
+    hint = f"finish them with --resume {run_dir}"
+    if not path.exists():
+        if (run_dir / "best" / "genome.json").is_file() and not (run_dir / _STAGING).exists():
+            return  # results of an older version of pinojax, unrecorded
+        raise ResultsIncomplete(f"{run_dir} has no results yet; {hint}")
+    try:
+        record = json.loads(path.read_text())
+        complete, files = record["complete"], record.get("files", {})
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise ResultsIncomplete(f"cannot read {path}: {error}") from None
+    if complete is not True:
+        raise ResultsIncomplete(f"the results in {run_dir} were interrupted while being "
+                                f"written; {hint}")
+    if generation is not None and record.get("generation") != generation:
+        raise ResultsIncomplete(f"the results in {run_dir} are of generation "
+                                f"{record.get('generation')}, its last checkpoint is of "
+                                f"generation {generation}; {hint}")
+    for name, expected in files.items():
+        file = run_dir / name
+        if not file.is_file() or _digest(file) != expected:
+            raise ResultsIncomplete(f"{file} is missing or is not the file the run wrote; "
+                                    f"{hint}")
 
 
 PARETO = "pareto.csv"

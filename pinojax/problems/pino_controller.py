@@ -498,8 +498,8 @@ class PinoControllerProblem:
         beside its MJX episode, written to replay.json there: how each ends, its steps, forward
         distance, eq. 2's terms and whether it walks."""
         folder = Path(run_dir) / best_dir
-        best = results.load_best(run_dir, best_dir)
-        model = mujoco.MjModel.from_xml_path(str(folder / "robot.xml"))
+        best = results.load_best(run_dir, best_dir, genome=self.genome)
+        model = mjcf.load_model(folder / "robot.xml")
         _, metrics = self.native_episode(np.asarray(best["genes"]), mj_model=model)
         with jax.enable_x64(True):
             native = episode_terms(replay.native_episode_metrics(metrics), self.sim)
@@ -518,8 +518,8 @@ class PinoControllerProblem:
         `folder`/trajectory.npz, with their times, as one image at `path`."""
         from pinojax.viz import render
 
-        with np.load(Path(folder) / "trajectory.npz") as npz:
-            qpos, time_s, alive = npz["qpos"], npz["time_s"], npz["alive"]
+        npz = results.load_trajectory(Path(folder) / "trajectory.npz")
+        qpos, time_s, alive = npz["qpos"], npz["time_s"], npz["alive"]
         stop = int(np.argmin(alive)) if not alive.all() else len(alive) - 1
         shown = np.unique(np.rint(np.linspace(0, stop, frames)).astype(int))
         images = render.render_trajectory(self.mj_model, qpos[shown], timestep_s=1.0, fps=1.0,
@@ -533,14 +533,17 @@ class PinoControllerProblem:
         from pinojax.viz import render
 
         run_dir = Path(run_dir)
+        # What is shown must be one robot: check best/ whole before drawing any of it.
+        results.load_best(run_dir, genome=self.genome)
+        results.load_trajectory(run_dir / "best" / "trajectory.npz")
+        mjcf.load_model(run_dir / "best" / "robot.xml")
         out = {}
         try:
             out["filmstrip"] = str(self.write_filmstrip(run_dir / "best",
                                                         run_dir / results.FILMSTRIP))
             log(f"wrote {out['filmstrip']}")
             if video:
-                with np.load(run_dir / "best" / "trajectory.npz") as npz:
-                    qpos = npz["qpos"]
+                qpos = results.load_trajectory(run_dir / "best" / "trajectory.npz")["qpos"]
                 frames = render.render_trajectory(self.mj_model, qpos,
                                                   timestep_s=self.sim.control_dt_s, fps=30.0,
                                                   track_body="pelvis", distance_m=1.6)
