@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import signal
+import threading
 import time
 from pathlib import Path
 from typing import NamedTuple
@@ -366,6 +367,7 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
 def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, history, *,
             progress: bool, render: bool, primary: bool, log) -> Path:
     """The generations from `start` to `config.generations`, then the results phase."""
+    warm_up = _warm_up(problem, state) if jax.process_count() == 1 else None
     compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices)
     log(f"{'reused' if compile_time.reused else 'compiled'} the generation step "
         f"{'compiled earlier in this process ' if compile_time.reused else ''}in "
@@ -399,6 +401,8 @@ def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, his
         checkpointer.close()
         stop.immediate = True  # from here a signal stops at once; --resume redoes the results
         try:
+            if warm_up is not None:
+                warm_up.join()
             _results_phase(compiled, state, generation, config, problem, out_dir, history,
                            render=render and stopped is None, primary=primary, log=log)
         except _StopNow as now:
@@ -408,6 +412,24 @@ def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, his
     if stopped is not None:
         raise stopped
     return out_dir
+
+
+def _warm_up(problem, state) -> threading.Thread | None:
+    """Start the problem's `warm_up` (if it has one) on a genome of `state` in a daemon thread;
+    its errors are dropped (the results phase meets them again, where they are reported)."""
+    if not hasattr(problem, "warm_up"):
+        return None
+    genes = np.asarray(state.population)[0, 0]
+
+    def work():
+        try:
+            problem.warm_up(genes)
+        except Exception:  # only a head start: the results phase compiles it again if needed
+            pass
+
+    thread = threading.Thread(target=work, name="pinojax-warm-up", daemon=True)
+    thread.start()
+    return thread
 
 
 def _results_phase(compiled, state, generation: int, config, problem, out_dir: Path, history,

@@ -201,6 +201,13 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     """
     from pinojax.robots import Layout
 
+    key = _replay_key(genes, sim, mj_model, steps, tolerance)
+    full = sim.control_steps if steps is None else steps
+    for stopped in ((until_stopped,) if until_stopped else (False, True)):
+        hit = _RECENT_REPLAYS.get((key, stopped))
+        # An episode ended "until stopped" that never stopped is the full episode.
+        if hit is not None and (stopped == until_stopped or len(hit[0]["time_s"]) == full):
+            return copy.deepcopy(hit)
     problem = problem_for(sim)  # built outside the x64 context: shared, cached
     with jax.enable_x64(True):
         phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
@@ -211,11 +218,34 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
         if tolerance is not None:
             mj_model.opt.tolerance = tolerance
         layout = Layout.from_model(problem.robot, mj_model)
-        return replay.native_episode(
+        result = replay.native_episode(
             mj_model, layout, sim, problem.controller, phenotype.controller,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
             until_stopped=until_stopped, **problem.pd_gains)
+    if key is not None:
+        _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
+        while len(_RECENT_REPLAYS) > 4:
+            del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]
+    return result
+
+
+#: The last few C-engine episodes (`replay_genome`), by genome, model, settings and length:
+#: choosing best/ replays the chosen robot, and `show` then replays it again for its report.
+_RECENT_REPLAYS: dict = {}
+
+
+def _replay_key(genes, sim, mj_model, steps, tolerance):
+    """What determines a C-engine episode: the genes, the settings, the model's compiled
+    bytes (None: the robot compiled from the genes), the steps and the solver tolerance."""
+    model = b"" if mj_model is None else _model_bytes(mj_model)
+    return (np.asarray(genes, np.float64).tobytes(), sim, model, steps, tolerance)
+
+
+def _model_bytes(mj_model: mujoco.MjModel) -> bytes:
+    buffer = np.zeros(mujoco.mj_sizeModel(mj_model), np.uint8)
+    mujoco.mj_saveModel(mj_model, None, buffer)
+    return buffer.tobytes()
 
 
 def native_replay(run: Run):

@@ -16,6 +16,7 @@ import imageio.v3 as iio
 import jax
 import jax.numpy as jnp
 import matplotlib.image
+import mujoco
 import numpy as np
 import pytest
 from test_evolve import TINY  # tests/ is on sys.path under pytest's default import mode
@@ -180,3 +181,26 @@ def test_a_run_without_its_trajectory_is_a_one_line_error(shown, tmp_path):
     with pytest.raises(CheckpointError, match="best has no trajectory.npz") as error:
         show.show(partial)
     assert len(str(error.value).splitlines()) == 1
+
+
+def test_a_native_replay_asked_again_is_remembered_and_equals_a_fresh_one(shown):
+    folder, _, _ = shown
+    run = show.load_run(folder)
+    genes, sim = run.best["genes"], run.config.sim
+    show._RECENT_REPLAYS.clear()
+    stopped = show.replay_genome(genes, sim, mj_model=run.mj_model, steps=40, until_stopped=True)
+    assert len(show._RECENT_REPLAYS) == 1
+    # The same robot loaded again (another MjModel, the same compiled bytes), the full episode
+    # asked for: served from the episode above, which did not stop in 40 steps
+    assert bool(stopped[1]["alive"]) and len(stopped[0]["time_s"]) == 40
+    again = show.replay_genome(genes, sim, mj_model=mujoco.MjModel.from_xml_path(
+        str(folder / "best" / "robot.xml")), steps=40)
+    assert len(show._RECENT_REPLAYS) == 1
+    show._RECENT_REPLAYS.clear()
+    fresh = show.replay_genome(genes, sim, mj_model=run.mj_model, steps=40)
+    for record in (stopped[0], again[0]):
+        for name, values in fresh[0].items():
+            np.testing.assert_array_equal(record[name], values)
+    # Another number of steps is another episode
+    show.replay_genome(genes, sim, mj_model=run.mj_model, steps=20)
+    assert len(show._RECENT_REPLAYS) == 2

@@ -76,6 +76,11 @@ class Problem(Protocol):
     def show(self, run_dir: Path, *, video: bool, log: Callable) -> dict:
         """`python -m pinojax show RUN`: what the problem shows of a finished run."""
 
+    # Optional: `warm_up(genes)` compiles (and may run once on `genes`, one genome (G,)) the
+    # programs the results phase will use, e.g. the recorded episode of `replay_fitness`. The
+    # runner calls it in a background thread while the generation step compiles, so that on a
+    # CPU of two cores the two compiles share the machine instead of following each other.
+
 
 def remembers_recent(fn: Callable[[jax.Array], Any], size: int = 16
                      ) -> Callable[[jax.Array], Any]:

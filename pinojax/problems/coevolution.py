@@ -268,6 +268,10 @@ class CoevolutionProblem:
         """`trajectory` jitted once per problem (full episode), recent calls remembered."""
         return remembers_recent(jax.jit(self.trajectory))
 
+    def warm_up(self, genes) -> None:
+        """Compile the recorded episode (`jit_trajectory`) by simulating `genes` (G,) once."""
+        jax.block_until_ready(self.jit_trajectory.__wrapped__(jnp.asarray(genes)))
+
     def trajectory(self, genes: jax.Array, steps: int | None = None):
         """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""
         phenotype = self.decode(genes.astype(self.model.opt.timestep.dtype))

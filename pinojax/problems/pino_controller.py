@@ -393,6 +393,10 @@ class PinoControllerProblem:
     def jit_trajectory(self):
         return remembers_recent(jax.jit(self.trajectory))
 
+    def warm_up(self, genes) -> None:
+        """Compile the recorded episode (`jit_trajectory`) by simulating `genes` (G,) once."""
+        jax.block_until_ready(self.jit_trajectory.__wrapped__(jnp.asarray(genes)))
+
     @functools.cached_property
     def jit_evaluate(self):
         return jax.jit(self.evaluate)
