@@ -308,11 +308,11 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
     sharding = state_sharding(config.devices, config.ga)
     metadata = config.fingerprint(problem.fingerprint())
     if resume:
+        if not (out_dir / "config.json").is_file():
+            raise CheckpointError(f"{out_dir} is not a pinojax run folder (no config.json)")
         if primary:
             lock.acquire()
         checkpointer = Checkpointer(out_dir, metadata)
-        if not (out_dir / "config.json").is_file():
-            raise CheckpointError(f"{out_dir} is not a pinojax run folder (no config.json)")
         if not checkpointer.generations():
             log(f"warning: {out_dir} has no checkpoint yet (stopped before its first one): "
                 "starting it over from generation 0")
