@@ -249,3 +249,17 @@ def test_leaves_that_cannot_be_saved_are_rejected(tmp_path):
         save_checkpoint(tmp_path, 0, {"name": "biped10"}, METADATA)
     with pytest.raises(TypeError, match="JSON-serializable"):
         save_checkpoint(tmp_path, 0, make_state(0), {"bad": object()})
+
+
+def test_a_long_tensorstore_error_keeps_the_operating_systems_reason():
+    from pinojax.io.checkpoint import _brief
+
+    text = ('RESOURCE_EXHAUSTED: Error writing "x/0" in OCDBT database at local file '
+            f'"/tmp/{"d" * 120}/run/checkpoints/0.orbax-checkpoint-tmp/state/ocdbt.process_0/": '
+            'Failed to write 516598 bytes to file 14: No space left on device '
+            "[os_error_code='28'] [source locations='tensorstore/kvstore/file/file_key_value']")
+    brief = _brief(ValueError(text))
+    assert len(brief) < 260 and brief.startswith("ValueError: RESOURCE_EXHAUSTED")
+    assert brief.endswith("(No space left on device [os_error_code='28'])")
+    assert _brief(OSError(28, "No space left on device")) == (
+        "OSError: [Errno 28] No space left on device")

@@ -34,6 +34,7 @@ import gc
 import hashlib
 import json
 import logging
+import re
 import pathlib
 import shutil
 import sys
@@ -482,9 +483,16 @@ def _flatten_dict(value: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def _brief(error: BaseException) -> str:
-    """An exception as one short line (tensorstore messages run over many lines)."""
+    """An exception as one short line (tensorstore messages run over many lines). Where the
+    cut drops the operating system's reason (tensorstore puts "No space left on device
+    [os_error_code='28']" after long paths), the reason is kept."""
     text = " ".join(str(error).split()).split(" See full TensorStore details")[0]
-    return f"{type(error).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
+    brief = f"{type(error).__name__}: {text[:160]}{'...' if len(text) > 160 else ''}"
+    reason = (re.search(r"(?:OS error|Errno) \d+\]?:? ?[A-Za-z][^\]\"':]*", text)
+              or re.search(r"[A-Za-z][A-Za-z ]*[A-Za-z] \[os_error_code='?\d+'?\]", text))
+    if reason and reason.group(0) not in brief:
+        brief += f" ({reason.group(0).strip()})"
+    return brief
 
 
 #: Where orbax's own error reports of a run go (its tracebacks), instead of the terminal.
