@@ -94,7 +94,3 @@ def _read_pid(fd: int) -> int | None:
     except (OSError, ValueError):
         return None
 
-
-def is_lock_file(path: Path) -> bool:
-    """Whether `path` is a run folder's lock file (ignored when asking if a folder is empty)."""
-    return path.name == LOCK

@@ -127,10 +127,8 @@ def write_config(out_dir, config: dict) -> None:
     """config.json: `config` and the versions of the packages running it, written atomically.
     A resume writes it again, since it may change a resumable setting (the generations, devices
     or compaction): the file says what the run is now doing."""
-    path = Path(out_dir) / "config.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps({"config": config, "versions": versions()}, indent=2))
-    os.replace(tmp, path)
+    _write_json_atomically(Path(out_dir) / "config.json",
+                           {"config": config, "versions": versions()}, indent=2)
 
 
 def history_rows(generation: int, metrics: dict, wall_s: float) -> list[dict]:
@@ -467,10 +465,11 @@ def _digest(path: Path) -> dict:
     return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
 
 
-def _write_json_atomically(path: Path, value) -> None:
+def _write_json_atomically(path: Path, value, indent: int = 1) -> None:
+    """`value` as JSON at `path`, synced, then renamed into place: never half a file."""
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("w") as f:
-        json.dump(value, f, indent=1)
+        json.dump(value, f, indent=indent)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
