@@ -44,8 +44,12 @@ def _aliases(*names):
 #: Integrator names here -> their spelling in MJCF (`<option integrator=...>`).
 MJCF_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}
 INTEGRATORS = tuple(MJCF_INTEGRATORS)
-#: The evolution algorithms (`pinojax.ga.algorithms`).
-ALGORITHMS = ("ga", "vega", "nsga2")
+#: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
+#: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES).
+ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es")
+#: The evolution strategies among them, and those that draw antithetic pairs (even P).
+STRATEGIES = ALGORITHMS[3:]
+ANTITHETIC_STRATEGIES = ("es", "openai_es", "pgpe")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -233,7 +237,9 @@ class GAConfig:
     algorithm: str = dataclasses.field(default="ga", metadata=dict(static=True))
     """How a scored generation becomes the next (`pinojax.ga.algorithms`): ga (the paper's
     single-objective GA, section 4.2), vega (VEGA with Pareto preservation, the paper's
-    multi-objective method, section 6) or nsga2 (NSGA-II)."""
+    multi-objective method, section 6), nsga2 (NSGA-II), or an evolution strategy on the first
+    objective (`pinojax.ga.strategies`, needs evosax): es or openai_es (OpenAI-ES), pgpe,
+    snes or cma_es."""
     archive_size: int = dataclasses.field(default=0, metadata=dict(static=True))
     """vega: most non-dominated genomes kept and copied into the next population, the ones of
     largest crowding distance when the front is larger; 0: three quarters of the population."""
@@ -246,6 +252,12 @@ class GAConfig:
     past the elites) of the next seed's, before breeding (seed i to i + 1, the last to the
     first; the command line refuses it for one population, its own neighbour). 0: the seeds
     evolve independently."""
+    es_sigma: float = dataclasses.field(default=0.1, metadata=dict(static=True))
+    """Evolution strategies: the standard deviation of the samples around the mean, in gene
+    units (genes span [0, 1]); fixed for OpenAI-ES, the initial one for the others."""
+    es_learning_rate: float = dataclasses.field(default=0.02, metadata=dict(static=True))
+    """OpenAI-ES and PGPE: the learning rate of the Adam optimizer (optax) that moves the mean,
+    in gene units per generation (SNES and CMA-ES use their methods' own rates)."""
     crossover_rate: float = 0.8
     """Probability that a child is a BLX-alpha cross of two parents (else a parent's copy)."""
     mutation_rate: float = 0.05
@@ -261,6 +273,7 @@ class GAConfig:
             "tournament_size": (1, 10**6), "crossover_rate": (0.0, 1.0),
             "mutation_rate": (0.0, 1.0), "mutation_scale": (0.0, 10.0), "blx_alpha": (0.0, 10.0),
             "archive_size": (0, self.population_size - 1), "migrate_every": (0, 10**9),
+            "es_sigma": (1e-6, 10.0), "es_learning_rate": (0.0, 10.0),
         })
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {self.algorithm!r}; choose one of "
@@ -268,6 +281,9 @@ class GAConfig:
         if self.migrate_every and self.algorithm != "ga":
             raise ValueError(f"islands (--migrate-every) need --algorithm ga, not "
                              f"{self.algorithm}: a migrant is the best genome by one objective")
+        if self.algorithm in ANTITHETIC_STRATEGIES and self.population_size % 2:
+            raise ValueError(f"--algorithm {self.algorithm} draws antithetic pairs: the "
+                             f"population must be even, got {self.population_size}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -376,6 +392,9 @@ class RunConfig:
             out["archive_size"] = self.ga.archive_size
         if self.ga.migrate_every:
             out["migrate_every"] = self.ga.migrate_every
+        if self.ga.algorithm in STRATEGIES:
+            out["es_sigma"] = self.ga.es_sigma
+            out["es_learning_rate"] = self.ga.es_learning_rate
         return out
 
 

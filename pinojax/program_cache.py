@@ -24,6 +24,7 @@ unsharded steps are stored. A file that cannot be read back is ignored and writt
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import os
 import pickle
@@ -77,6 +78,13 @@ def source_digest() -> str | None:
     return digest.hexdigest()
 
 
+def _distribution_version(name: str) -> str | None:
+    try:
+        return importlib.metadata.version(name)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
 def program_key(problem, in_tree, in_avals) -> str | None:
     """The stored program's name for this step, or None if it must be traced."""
     settings = getattr(problem, "program_settings", None)
@@ -92,7 +100,8 @@ def program_key(problem, in_tree, in_avals) -> str | None:
         "inputs": [str(in_tree), [str(aval) for aval in in_avals]],
         # MuJoCo's only where it is loaded: a problem without it cannot depend on it.
         "versions": [jax.__version__, jaxlib.__version__,
-                     getattr(sys.modules.get("mujoco"), "__version__", None)],
+                     getattr(sys.modules.get("mujoco"), "__version__", None),
+                     _distribution_version("evosax")],  # the evolution strategies' methods
         "device": [device.platform, device.device_kind, len(jax.devices())],
         "jax_config": sorted((name, repr(value)) for name, value in jax.config.values.items()),
         "sources": sources,

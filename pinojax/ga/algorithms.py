@@ -9,6 +9,10 @@
     nsga2  NSGA-II (Deb et al. 2002) on the same genome and operators: of the parents and their
            children the best P by non-dominated rank, then crowding distance, survive as the
            next parents; each child's parents win a binary tournament on (rank, crowding).
+    es, openai_es, pgpe, snes, cma_es
+           evolution strategies on the first objective (`pinojax.ga.strategies`, evosax's
+           methods): a search distribution around a mean, moved by the ranked fitness of
+           its samples; no elites, no crossover.
 
 An algorithm is two pure functions of fixed shapes, so that a generation stays one compiled
 step: `init(P, G, K, dtype, ga) -> archive` (a dict of arrays carried in the EvolutionState)
@@ -30,7 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pinojax.config import ALGORITHMS, GAConfig
-from pinojax.ga import selection
+from pinojax.ga import selection, strategies
 from pinojax.ga.operators import elite_indices, next_generation, offspring, primary
 from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominated_mask,
                                non_dominated_rank, vega_select)
@@ -205,6 +209,8 @@ ALGORITHMS_BY_NAME: dict[str, Algorithm] = {
     "ga": Algorithm(_ga_init, _ga_step, lambda archive: None),
     "vega": Algorithm(_vega_init, _vega_step, _archive_front),
     "nsga2": Algorithm(_nsga2_init, _nsga2_step, _archive_front),
+    **{name: Algorithm(strategies.init(name), strategies.step(name), lambda archive: None)
+       for name in strategies.STRATEGIES},
 }
 assert tuple(ALGORITHMS_BY_NAME) == ALGORITHMS
 

@@ -1,0 +1,100 @@
+"""Sphere and Rastrigin as pinojax problems: single-objective test functions of the genes.
+
+Benchmark functions, not robots, for the evolution strategies (`pinojax.ga.strategies`): they
+import no MuJoCo, so a generation step compiles in about a second. Each of the G genes in
+[0, 1] maps to x in [-5.12, 5.12]; the optimum sits off the centre of the box, at x = 1 (gene
+0.5977), so that a search that only shrinks towards the centre does not find it.
+
+    sphere(x)    = sum_i (x_i - 1)^2
+    rastrigin(x) = 10 G + sum_i ((x_i - 1)^2 - 10 cos(2 pi (x_i - 1)))
+
+Both are minimized, with minimum 0; the fitness is -f. Use them as `--problem
+functions_problem:sphere` (or `:rastrigin`) with this folder on the Python path.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+from pinojax.genome import GenomeLayout, Segment
+
+GENES = 10
+LOW, HIGH, OPTIMUM = -5.12, 5.12, 1.0
+
+
+def sphere_value(x):
+    return jnp.sum((x - OPTIMUM) ** 2, axis=-1)
+
+
+def rastrigin_value(x):
+    z = x - OPTIMUM
+    return 10.0 * z.shape[-1] + jnp.sum(z ** 2 - 10.0 * jnp.cos(2 * jnp.pi * z), axis=-1)
+
+
+class TestFunction:
+    """A function f(x) of the decoded genes, as a one-objective problem (fitness -f)."""
+
+    def __init__(self, name: str, function, genes: int = GENES):
+        self.name, self.function = name, function
+        self.genome = GenomeLayout((Segment("x", genes, LOW, HIGH, "-", "decision variables"),))
+        self.objectives = ("f",)
+        self.hypervolume_reference = (-1.0,)
+
+    def value(self, genes):
+        """f of genes (..., G) in [0, 1]."""
+        return self.function(LOW + (HIGH - LOW) * jnp.asarray(genes))
+
+    def sample_conditions(self, key, count):
+        return None  # deterministic
+
+    def evaluate(self, population, conditions=None):
+        return {"f": self.value(population)}
+
+    def fitness(self, metrics):
+        return -metrics["f"][:, None]
+
+    def summary(self, fitness, metrics, population):
+        return {"f/min": jnp.min(metrics["f"])}
+
+    def memory_bytes(self, count):
+        return 16 * count * self.genome.size
+
+    def fingerprint(self):
+        return {"function": self.name, "genome": self.genome.fingerprint()}
+
+    def describe(self, genes):
+        return {"f": np.asarray(self.value(genes))}
+
+    def write_solution(self, folder: Path, genes, fitness, *, seed):
+        folder.mkdir(parents=True, exist_ok=True)
+        best = {"fitness": float(np.asarray(fitness)[0]), "objective": "f",
+                "objectives": {"f": float(np.asarray(fitness)[0])},
+                "f": float(self.value(genes)), "seed": seed, "genes": np.asarray(genes).tolist()}
+        (folder / "genome.json").write_text(json.dumps(best, indent=2))
+        return best
+
+    def figures(self, out_dir, history):
+        pass
+
+    def show(self, run_dir, *, video=True, log=print):
+        best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())
+        log(f"best f = {best['f']}")
+        return best
+
+
+def _checked(config, name, function):
+    if tuple(config.objectives) != ("f",):
+        raise ValueError(f"{name} has one objective, f (--objectives f)")
+    return TestFunction(name, function)
+
+
+def sphere(config) -> TestFunction:
+    return _checked(config, "sphere", sphere_value)
+
+
+def rastrigin(config) -> TestFunction:
+    return _checked(config, "rastrigin", rastrigin_value)

@@ -1,0 +1,105 @@
+"""The evolution strategies (`pinojax.ga.strategies`) on test functions that need no MuJoCo."""
+
+import csv
+
+import jax
+import numpy as np
+import pytest
+
+from functions_problem import rastrigin, sphere
+from pinojax import cli
+from pinojax.config import GAConfig, RunConfig
+from pinojax.evolve import make_evolve
+
+pytest.importorskip("evosax")
+
+GENERATIONS, POP, SEEDS = 100, 32, 4
+F = RunConfig(objectives=("f",))
+
+
+def _best_values(problem, algorithm, generations=GENERATIONS):
+    """Best f of SEEDS runs of `algorithm` (P = POP, `generations`), one program for all."""
+    ga = GAConfig(population_size=POP, algorithm=algorithm, selection="tournament")
+    evolve = jax.jit(jax.vmap(make_evolve(problem, generations), in_axes=(0, None)))
+    states, _ = evolve(jax.random.split(jax.random.key(0), SEEDS), ga)
+    return -np.asarray(states.best_fitness[:, 0])
+
+
+def _random_search(problem, evaluations, seed=0):
+    genes = jax.random.uniform(jax.random.key(seed), (evaluations, problem.genome.size))
+    return float(np.min(np.asarray(problem.value(genes))))
+
+
+# The quality each strategy reaches on the 10-D sphere in 100 generations of 32 (3200
+# evaluations), in every one of 4 seeds; uniform random search's best of 3200 is about 60.
+# OpenAI-ES keeps its sigma (0.1 of the gene box, about 1 in x) and so stops near f = 1;
+# PGPE's per-gene sigma shrinks slowly from it; SNES and CMA-ES adapt theirs and converge.
+SPHERE = {"es": 3.0, "openai_es": 3.0, "pgpe": 1.0, "snes": 1e-3, "cma_es": 1e-3}
+
+
+@pytest.mark.parametrize("algorithm", list(SPHERE))
+def test_a_strategy_reaches_its_quality_on_the_sphere(algorithm):
+    problem = sphere(F)
+    best = _best_values(problem, algorithm)
+    random = _random_search(problem, GENERATIONS * POP)
+    assert random > 20.0
+    assert np.all(best < SPHERE[algorithm]), (algorithm, best)
+    assert np.all(best < random / 10), (algorithm, best, random)
+
+
+def test_cma_es_beats_random_search_on_rastrigin():
+    problem = rastrigin(F)
+    best = _best_values(problem, "cma_es")
+    random = _random_search(problem, GENERATIONS * POP)
+    assert np.median(best) < random / 4, (best, random)
+
+
+def _history(folder):
+    with open(folder / "history.csv", newline="") as f:
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+
+
+@pytest.mark.parametrize("algorithm", ["es", "pgpe", "cma_es"])
+def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
+    plugin = ["--problem", "functions_problem:sphere"]
+    flags = [*plugin, "--objectives", "f", "--pop", "8", "--algorithm", algorithm,
+             "--checkpoint-every", "2", "--no-progress", "--no-compile-cache"]
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    assert cli.coevolve_main([*flags, "--generations", "7", "--out", str(whole)]) == 0
+    assert cli.coevolve_main([*flags, "--generations", "3", "--out", str(split)]) == 0
+    assert cli.coevolve_main(["--resume", str(split), *plugin, "--generations", "7",
+                              "--no-progress", "--no-compile-cache"]) == 0
+    rows = _history(whole)
+    assert len(rows) == 7 and rows == _history(split)
+    # The strategy improves on the random first generation
+    assert float(rows[-1]["fitness/best"]) > float(rows[0]["fitness/best"])
+    assert (whole / "best" / "genome.json").read_text() == (
+        split / "best" / "genome.json").read_text()
+    assert RunConfig.load(whole, problem=plugin[1]).ga.algorithm == algorithm
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--algorithm", "openai_es", "--pop", "9"], "population must be even"),
+    (["--algorithm", "snes", "--es-sigma", "0"], "es_sigma must be a number"),
+    (["--algorithm", "es2"], "unknown algorithm"),
+])
+def test_bad_strategy_settings_are_one_line_errors(flags, message, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_:
+        cli.coevolve_main(["--problem", "functions_problem:sphere", "--objectives", "f",
+                           *flags, "--out", str(tmp_path / "run"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_strategy_without_evosax_is_a_one_line_error(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(__import__("sys").modules, "evosax", None)  # import evosax fails
+    monkeypatch.setitem(__import__("sys").modules, "evosax.algorithms", None)
+    with pytest.raises(SystemExit) as exit_:
+        cli.coevolve_main(["--problem", "functions_problem:sphere", "--objectives", "f",
+                           "--algorithm", "snes", "--pop", "8", "--generations", "2",
+                           "--out", str(tmp_path / "run"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "pip install 'pinojax[es]'" in err, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "run").exists()
