@@ -11,6 +11,7 @@ import contextlib
 import csv
 import dataclasses
 import io
+import json
 import os
 import re
 import sys
@@ -212,9 +213,15 @@ def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     A flag is given when its value differs from the default or, for `RESUMABLE` ones, when it
     is on the command line `argv` (so `--generations 300` continues a run of 100 to the default
     300); given settings other than `RESUMABLE` must equal the run's own."""
+    from pinojax import problems
+
     saved = RunConfig.load(args.resume, problem=args.config.problem)
     flags = _flags_given(argv)
-    default = _fields_of_run(PRESETS["default"])
+    # The defaults of the problem on the command line (its own presets, where it has them)
+    try:
+        default = _fields_of_run(problems.presets(args.config.problem)["default"])
+    except (ValueError, ImportError, AttributeError, KeyError):
+        default = _fields_of_run(PRESETS["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
              if value != default[name] or (name in RESUMABLE and _flag(name) in flags)}
     own = _fields_of_run(saved)
@@ -352,13 +359,89 @@ def _print_summary(folder: Path, config: RunConfig) -> None:
     print(f"results in {folder}")
 
 
+def _add_refine_parser(sub) -> None:
+    from pinojax.refine import RefineConfig
+
+    refine = sub.add_parser("refine", help="refine an evolved biped by gradient ascent through "
+                            "the MJX episode (optax), checked by C-engine replays")
+    refine.add_argument("path", type=Path, help="a run folder (its best/) or a folder with "
+                        "genome.json and robot.xml")
+    defaults = RefineConfig()
+    refine.add_argument("--steps", type=int, default=defaults.steps)
+    refine.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
+                        help="Adam's learning rate, gene units per step")
+    refine.add_argument("--window-s", type=float, default=defaults.window_s,
+                        help="truncation window of the gradient [s]")
+    refine.add_argument("--clip-norm", type=float, default=defaults.clip_norm)
+    refine.add_argument("--replay-every", type=int, default=defaults.replay_every,
+                        help="steps between C-engine replays")
+    refine.add_argument("--backtrack", type=float, default=defaults.backtrack,
+                        help="undo a step whose surrogate falls this fraction below the best")
+    refine.add_argument("--morphology", action="store_true",
+                        help="refine the link lengths too")
+    refine.add_argument("--gradient-report", action="store_true",
+                        help="first measure the gradient against the window (gradient.json)")
+    refine.add_argument("--out", type=Path, default=None,
+                        help="where the refined robot goes (default: PATH/refined, or "
+                        "RUN/refined for a run folder)")
+
+
+def _refine_main(args, parser) -> int:
+    """`python -m pinojax refine PATH`: see `pinojax.refine`."""
+    import numpy as np
+
+    from pinojax import refine
+    from pinojax.io.lock import RunFolderLock
+
+    try:
+        config = refine.RefineConfig(
+            steps=args.steps, learning_rate=args.learning_rate, window_s=args.window_s,
+            clip_norm=args.clip_norm, morphology=args.morphology,
+            replay_every=args.replay_every, backtrack=args.backtrack)
+        folder, original, sim = refine.load_solution(args.path)
+        run_dir = folder.parent if folder.name == "best" else None
+        out = args.out or ((run_dir or folder) / "refined")
+        lock = RunFolderLock(run_dir) if run_dir is not None else contextlib.nullcontext()
+        with lock:
+            problem = refine.coevolution_problem(sim)
+            out.mkdir(parents=True, exist_ok=True)
+            if args.gradient_report:
+                rows = refine.gradient_report(problem, np.asarray(original["genes"]))
+                (out / "gradient.json").write_text(json.dumps(rows, indent=1))
+                for row in rows:
+                    print(f"window {row['window_s']:5.2f} s: |grad| {row['grad_norm_mean']:.3g}"
+                          f" +- {row['grad_norm_std']:.3g}, direction spread "
+                          f"{row['direction_spread']:.3f}")
+            result = refine.refine(problem, np.asarray(original["genes"]), config, log=print)
+            (out / "refine.json").write_text(json.dumps(
+                {"config": dataclasses.asdict(config), "start": result["start"],
+                 "best_step": None if result["best"] is None else result["best"]["step"],
+                 "history": result["history"]}, indent=1))
+            if result["best"] is None:
+                print(f"refine: no refined genome walked farther than the original in the C "
+                      f"engine ({result['start']['forward_m']:.3f} m); nothing written but "
+                      f"{out / 'refine.json'}")
+                return 1
+            refine.write_refined(out, problem, result, original)
+            native = result["best"]["native"]
+            print(f"refined (step {result['best']['step']}): the C engine walks "
+                  f"{native['forward_m']:.3f} m in {native['time_alive_s']:.2f} s (was "
+                  f"{result['start']['forward_m']:.3f} m); robot in {out}")
+    except (ValueError, OSError) as error:
+        parser.exit(2, f"pinojax: error: {error}\n")
+    except KeyboardInterrupt:
+        parser.exit(130, "pinojax: interrupted\n")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def main(argv=None) -> int:
-    """`python -m pinojax show RUN_DIR` and `python -m pinojax coevolve ...`."""
+    """`python -m pinojax show RUN_DIR`, `python -m pinojax refine PATH` and
+    `python -m pinojax coevolve ...`."""
     argv = sys.argv[1:] if argv is None else argv
     parser = _Parser(prog="pinojax", description="pinojax tools")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -370,9 +453,12 @@ def main(argv=None) -> int:
                       "the run names, to let show load it: a run folder never loads code itself")
     sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
+    _add_refine_parser(sub)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
     args = parser.parse_args(argv)
+    if args.command == "refine":
+        return _refine_main(args, parser)
     from pinojax import problems
     from pinojax.io import results
     from pinojax.io.lock import RunFolderLock

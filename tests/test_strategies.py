@@ -6,10 +6,10 @@ import jax
 import numpy as np
 import pytest
 
-from functions_problem import rastrigin, sphere
 from pinojax import cli
 from pinojax.config import GAConfig, RunConfig
 from pinojax.evolve import make_evolve
+from pinojax.problems.functions import rastrigin, sphere
 
 pytest.importorskip("evosax")
 
@@ -31,7 +31,8 @@ def _random_search(problem, evaluations, seed=0):
 
 
 # The quality each strategy reaches on the 10-D sphere in 100 generations of 32 (3200
-# evaluations), in every one of 4 seeds; uniform random search's best of 3200 is about 60.
+# evaluations), in every one of 4 seeds; uniform random search's best of 3200 is 10-60
+# (15.1 for the draw of experiments/optimizers.py --functions, in float32).
 # OpenAI-ES keeps its sigma (0.1 of the gene box, about 1 in x) and so stops near f = 1;
 # PGPE's per-gene sigma shrinks slowly from it; SNES and CMA-ES adapt theirs and converge.
 SPHERE = {"es": 3.0, "openai_es": 3.0, "pgpe": 1.0, "snes": 1e-3, "cma_es": 1e-3}
@@ -42,7 +43,7 @@ def test_a_strategy_reaches_its_quality_on_the_sphere(algorithm):
     problem = sphere(F)
     best = _best_values(problem, algorithm)
     random = _random_search(problem, GENERATIONS * POP)
-    assert random > 20.0
+    assert random > 5.0
     assert np.all(best < SPHERE[algorithm]), (algorithm, best)
     assert np.all(best < random / 10), (algorithm, best, random)
 
@@ -61,12 +62,13 @@ def _history(folder):
 
 @pytest.mark.parametrize("algorithm", ["es", "pgpe", "cma_es"])
 def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
-    plugin = ["--problem", "functions_problem:sphere"]
-    flags = [*plugin, "--objectives", "f", "--pop", "8", "--algorithm", algorithm,
+    plugin = ["--problem", "sphere"]
+    flags = [*plugin, "--pop", "8", "--algorithm", algorithm,
              "--checkpoint-every", "2", "--no-progress", "--no-compile-cache"]
     whole, split = tmp_path / "whole", tmp_path / "split"
     assert cli.coevolve_main([*flags, "--generations", "7", "--out", str(whole)]) == 0
     assert cli.coevolve_main([*flags, "--generations", "3", "--out", str(split)]) == 0
+    # (a problem with presets of its own, named again on the resume's command line)
     assert cli.coevolve_main(["--resume", str(split), *plugin, "--generations", "7",
                               "--no-progress", "--no-compile-cache"]) == 0
     rows = _history(whole)
@@ -75,7 +77,7 @@ def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
     assert float(rows[-1]["fitness/best"]) > float(rows[0]["fitness/best"])
     assert (whole / "best" / "genome.json").read_text() == (
         split / "best" / "genome.json").read_text()
-    assert RunConfig.load(whole, problem=plugin[1]).ga.algorithm == algorithm
+    assert RunConfig.load(whole).ga.algorithm == algorithm
 
 
 @pytest.mark.parametrize("flags, message", [
@@ -85,8 +87,8 @@ def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
 ])
 def test_bad_strategy_settings_are_one_line_errors(flags, message, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_:
-        cli.coevolve_main(["--problem", "functions_problem:sphere", "--objectives", "f",
-                           *flags, "--out", str(tmp_path / "run"), "--no-progress"])
+        cli.coevolve_main(["--problem", "sphere", *flags, "--out", str(tmp_path / "run"),
+                           "--no-progress"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "run").exists()
@@ -96,8 +98,8 @@ def test_a_strategy_without_evosax_is_a_one_line_error(monkeypatch, capsys, tmp_
     monkeypatch.setitem(__import__("sys").modules, "evosax", None)  # import evosax fails
     monkeypatch.setitem(__import__("sys").modules, "evosax.algorithms", None)
     with pytest.raises(SystemExit) as exit_:
-        cli.coevolve_main(["--problem", "functions_problem:sphere", "--objectives", "f",
-                           "--algorithm", "snes", "--pop", "8", "--generations", "2",
+        cli.coevolve_main(["--problem", "sphere", "--algorithm", "snes", "--pop", "8",
+                           "--generations", "2",
                            "--out", str(tmp_path / "run"), "--no-progress"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "pip install 'pinojax[es]'" in err, err

@@ -17,12 +17,16 @@ _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
     "pino_controller": "pinojax.problems.pino_controller:make",
     "pino_controller_paper": "pinojax.problems.pino_controller:make_paper",
+    "sphere": "pinojax.problems.functions:sphere",
+    "rastrigin": "pinojax.problems.functions:rastrigin",
 }
 #: Problems with run configs of their own (`--preset`): "module:function" of
 #: `presets(problem name) -> {preset name: RunConfig}`.
 _PRESETS: dict[str, str] = {
     "pino_controller": "pinojax.problems.pino_controller:presets",
     "pino_controller_paper": "pinojax.problems.pino_controller:presets",
+    "sphere": "pinojax.problems.functions:presets",
+    "rastrigin": "pinojax.problems.functions:presets",
 }
 
 

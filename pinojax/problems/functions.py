@@ -1,19 +1,21 @@
 """Sphere and Rastrigin as pinojax problems: single-objective test functions of the genes.
 
-Benchmark functions, not robots, for the evolution strategies (`pinojax.ga.strategies`): they
-import no MuJoCo, so a generation step compiles in about a second. Each of the G genes in
+Benchmark functions, not robots, for the optimizers (the GA and the evolution strategies of
+`pinojax.ga.strategies`): they import no MuJoCo, so a generation step compiles in about a
+second. Each of the G genes in
 [0, 1] maps to x in [-5.12, 5.12]; the optimum sits off the centre of the box, at x = 1 (gene
 0.5977), so that a search that only shrinks towards the centre does not find it.
 
     sphere(x)    = sum_i (x_i - 1)^2
     rastrigin(x) = 10 G + sum_i ((x_i - 1)^2 - 10 cos(2 pi (x_i - 1)))
 
-Both are minimized, with minimum 0; the fitness is -f. Use them as `--problem
-functions_problem:sphere` (or `:rastrigin`) with this folder on the Python path.
+Both are minimized, with minimum 0; the fitness is -f, the one objective `f`. Run them as
+`--problem sphere` or `--problem rastrigin` (their presets: population 32, 100 generations).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -84,6 +86,17 @@ class TestFunction:
         best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())
         log(f"best f = {best['f']}")
         return best
+
+
+def presets(problem: str) -> dict:
+    """The run configs of a test function (`--preset`): one objective f, tournament selection,
+    population 32 for 100 generations (quick: 20)."""
+    from pinojax.config import GAConfig, RunConfig
+
+    base = RunConfig(problem=problem, objectives=("f",), generations=100,
+                     ga=GAConfig(population_size=32, selection="tournament"), preset="default")
+    return {"default": base, "paper": dataclasses.replace(base, preset="paper"),
+            "quick": dataclasses.replace(base, generations=20, preset="quick")}
 
 
 def _checked(config, name, function):
