@@ -110,10 +110,31 @@ def pino_walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
             - 0.8 * m.tilt_max_deg + 5.0 * time_walked_s(m, sim))
 
 
+#: Points pino_steady takes for each radian the upper body turned (eq. 13's integral).
+STEADY_POINTS_PER_RAD = 2.0
+
+
+def pino_steady(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """`pino_walk` less 2 points per radian of upper-body turning: eq. 2 with eq. 13's
+    stability measure (the integral of |upper-body angular velocity| over the episode [rad])
+    as one more penalty,
+
+        pino_walk - 2 x integral |w_upper| dt.
+
+    Why: under pino_walk the GA's walkers rock (0.6-1.15 rad/s at 2.9-3.1 Hz) while a slower,
+    smaller-swaying variant of the same gait turns 0.43 rad/s and falls less. At 2 points per
+    radian a 10-s walker pays 8-16 points and a robot that stands until the stall rule stops
+    it less than one. Measured (experiments/PINO.md, "Turning less"): in a 4 x 32 x 30 run it
+    did worse than pino_walk (one seed's best stands, the others fall more often), so it is
+    an option, not experiment A's default.
+    """
+    return pino_walk(m, sim) - STEADY_POINTS_PER_RAD * m.angular_velocity_integral_rad
+
+
 REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
     "walk": walk, "walk_distance": walk_distance, "distance": distance, "movability": distance,
     "forward": forward, "efficiency": efficiency,
-    "stability": stability, "pino": pino, "pino_walk": pino_walk,
+    "stability": stability, "pino": pino, "pino_walk": pino_walk, "pino_steady": pino_steady,
 }
 
 

@@ -374,6 +374,20 @@ def test_each_term_of_pino_walk():
     assert float(objectives.pino_walk(stand, TEN_S)) == pytest.approx(800.0)
 
 
+def test_pino_steady_is_pino_walk_less_two_points_per_radian_turned():
+    """pino_steady takes eq. 13's integral of the upper body's turning as one more penalty:
+    a walker that turns 5 rad pays 10 points, one that stands still and turns 0.2 rad 0.4, so
+    the walker still wins."""
+    walk = _metrics(foot_lift_max_m=0.01, power_max_w=20.0, energy_j=30.0, tilt_max_deg=5.0,
+                    time_alive_s=10.0, time_upright_s=10.0, com_upright_m=[1.5, 0, 0], steps=40,
+                    angular_velocity_integral_rad=5.0)
+    stand = _metrics(time_alive_s=2.5, time_upright_s=2.5, angular_velocity_integral_rad=0.2)
+    assert float(objectives.pino_steady(walk, TEN_S)) == pytest.approx(
+        float(objectives.pino_walk(walk, TEN_S)) - 10.0, abs=1e-4)
+    assert float(objectives.pino_steady(stand, TEN_S)) == pytest.approx(800.0 - 0.4, abs=1e-4)
+    assert objectives.pino_steady(walk, TEN_S) > objectives.pino_steady(stand, TEN_S)
+
+
 def test_the_walking_measure_on_constructed_trajectories():
     """10 s of foot heights at a 10-ms control step: the feet lift 8 mm in turn, twice a
     second each, while the centre of mass moves forward at 0.06 m/s: 40 alternating steps and
