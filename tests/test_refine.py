@@ -11,7 +11,7 @@ import pytest
 from pinojax import cli, refine
 
 WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "walkers" / "seed-0"
-STEPS = 60  # control steps of 1 ms: the surrogate's program is the same for any length
+STEPS = 100  # control steps of 1 ms (two 50-ms chunks); the program is the same for any length
 
 
 @pytest.fixture(scope="module")
@@ -19,6 +19,7 @@ def walker():
     folder, original, sim = refine.load_solution(WALKER)
     sim = dataclasses.replace(sim, episode_s=STEPS * sim.control_dt_s)
     problem = refine.coevolution_problem(sim)
+    assert problem.sim.control_steps == STEPS
     return problem, jnp.asarray(original["genes"], jnp.float32)
 
 
@@ -32,7 +33,7 @@ def test_the_surrogate_is_the_walk_and_its_gradient_is_truncated(walker):
     assert float(value) == pytest.approx(float(metrics.forward_m), abs=2e-4)
     assert np.all(np.isfinite(np.asarray(whole))) and float(jnp.linalg.norm(whole)) > 0
     same, _ = f(genes, window=STEPS)
-    _, truncated = f(genes, window=10)
+    _, truncated = f(genes, window=20)
     assert float(same) == float(value)
     assert not np.allclose(np.asarray(truncated), np.asarray(whole))
     # The start's genes (initial velocity) act in the first window only, kept either way
