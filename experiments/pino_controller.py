@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-PROBLEMS = ("pino_controller", "pino_controller_paper")
+PROBLEMS = ("pino_controller", "pino_controller_paper", "pino_controller_slow")
 PRESETS = ("paper", "default", "quick")
 METRICS = (("time_walked_s", "time walked (s)"), ("forward_m", "forward (m)"),
            ("steps", "alternating steps"),
@@ -86,7 +86,10 @@ def compare(run_dir: Path, starts: int, push_m_s: float, seed: int = 0, log=prin
     """Simulate the run's best controller (or the one in `best_dir`) and the hand-designed gait
     from the same perturbed starts and write comparison.csv, comparison.json and
     figures/comparison.png (into the run folder for best/, else into `best_dir`)."""
+    import dataclasses
+
     import jax
+    import jax.numpy as jnp
 
     from pinojax import problems
     from pinojax.config import RunConfig
@@ -100,10 +103,19 @@ def compare(run_dir: Path, starts: int, push_m_s: float, seed: int = 0, log=prin
     problem = problems.make(config)
     best = results.load_best(run_dir, str(best_dir))
     out_dir = run_dir if str(best_dir) == "best" else run_dir / best_dir
-    gaits = {"evolved": np.asarray(best["genes"]),
-             "hand-designed": problem.encode_gait(pc.hand_designed_gait())}
+    hand = pc.hand_designed_gait()
     perturbation = problem.perturbations(jax.random.key(seed), starts, push_m_s)
-    measured = problem.compare(gaits, perturbation)
+    measured = problem.compare({"evolved": np.asarray(best["genes"])}, perturbation)
+    # The hand gait simulated by a genome that holds it (a narrower layout would clip its
+    # frequency): the same robot, setting and starts
+    hand_problem = problem
+    held = pc.symmetric_coordinates(jnp.asarray(problem.encode_gait(hand)), problem.genome) \
+        if problem.name != "pino_controller_paper" else None
+    if held is not None and not np.isclose(float(held.frequency_rad_s),
+                                           float(hand.frequency_rad_s)):
+        hand_problem = problems.make(dataclasses.replace(config, problem=PROBLEMS[0]))
+    measured.update(hand_problem.compare(
+        {"hand-designed": hand_problem.encode_gait(hand)}, perturbation))
     rows = []
     for gait, values in measured.items():
         for name in [m for m, _ in METRICS] + list(FLAGS):

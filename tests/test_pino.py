@@ -374,6 +374,24 @@ def test_each_term_of_pino_walk():
     assert float(objectives.pino_walk(stand, TEN_S)) == pytest.approx(800.0)
 
 
+def test_the_slow_genome_limits_the_frequency_and_nothing_else():
+    """pino_controller_slow's genome is the symmetric one with w/2 pi in 1.75-2.5 Hz: the same
+    gene decodes to the same gait below 2.5 Hz, and the 3-Hz hand march does not fit it (its
+    encoding clips to 2.5 Hz; the comparison simulates it with the full genome instead)."""
+    full, slow = pc.SYMMETRIC_LAYOUT, pc.SLOW_LAYOUT
+    assert [s.name for s in full.segments] == [s.name for s in slow.segments]
+    assert [(s.low, s.high) for s in slow.segments if s.name != "frequency_hz"] == [
+        (s.low, s.high) for s in full.segments if s.name != "frequency_hz"]
+    gait = pc.hand_designed_gait(step_hz=2.0)
+    for layout in (full, slow):
+        genes = pc.encode_symmetric(gait, layout)
+        assert float(pc.symmetric_coordinates(jnp.asarray(genes), layout).frequency_rad_s) == (
+            pytest.approx(2 * np.pi * 2.0, rel=1e-5))
+    march = pc.encode_symmetric(pc.hand_designed_gait(), slow)
+    assert float(pc.symmetric_coordinates(jnp.asarray(march), slow).frequency_rad_s) == (
+        pytest.approx(2 * np.pi * 2.5, rel=1e-5))
+
+
 def test_pino_steady_is_pino_walk_less_two_points_per_radian_turned():
     """pino_steady takes eq. 13's integral of the upper body's turning as one more penalty:
     a walker that turns 5 rad pays 10 points, one that stands still and turns 0.2 rad 0.4, so
@@ -440,7 +458,8 @@ def test_experiment_a_owns_its_ten_second_episode_on_both_command_lines(tmp_path
         config = cli.parse_coevolve(flags).config
         assert config.problem == "pino_controller" and config.sim.episode_s == 10.0
         assert run_dir == tmp_path / "a"
-    flags, _ = script.run_flags(["--problem", "pino_controller_paper"])
-    assert cli.parse_coevolve(flags).config.sim.episode_s == 10.0
+    for problem in ("pino_controller_paper", "pino_controller_slow"):
+        flags, _ = script.run_flags(["--problem", problem])
+        assert cli.parse_coevolve(flags).config.sim.episode_s == 10.0
     with pytest.raises(script.UsageError, match="unknown preset"):
         script.run_flags(["--preset", "fast"])

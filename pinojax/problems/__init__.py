@@ -17,6 +17,7 @@ _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
     "pino_controller": "pinojax.problems.pino_controller:make",
     "pino_controller_paper": "pinojax.problems.pino_controller:make_paper",
+    "pino_controller_slow": "pinojax.problems.pino_controller:make_slow",
     "sphere": "pinojax.problems.functions:sphere",
     "rastrigin": "pinojax.problems.functions:rastrigin",
 }
@@ -25,6 +26,7 @@ _REGISTRY: dict[str, str | Callable] = {
 _PRESETS: dict[str, str] = {
     "pino_controller": "pinojax.problems.pino_controller:presets",
     "pino_controller_paper": "pinojax.problems.pino_controller:presets",
+    "pino_controller_slow": "pinojax.problems.pino_controller:presets",
     "sphere": "pinojax.problems.functions:presets",
     "rastrigin": "pinojax.problems.functions:presets",
 }

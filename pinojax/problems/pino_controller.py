@@ -87,6 +87,13 @@ SYMMETRIC_LAYOUT = GenomeLayout((
             "w / 2 pi of eq. 1, shared: steps of each leg per second"),
 ))
 
+#: The symmetric genome with w limited to 1.75-2.5 Hz (experiments/PINO.md, "Turning less":
+#: a slower variant of an evolved 3-Hz walker turns less than the hand march and falls less,
+#: and the GA's population gathers at 3 Hz before it finds one).
+SLOW_LAYOUT = GenomeLayout(tuple(
+    dataclasses.replace(s, high=2.5) if s.name == "frequency_hz" else s
+    for s in SYMMETRIC_LAYOUT.segments))
+
 _JOINT = {name: k for k, name in enumerate(pino.WALKING_JOINTS)}
 
 
@@ -152,9 +159,10 @@ def decode_symmetric(genes: jax.Array,
     return sinusoid.combine(symmetric_coordinates(genes, layout), COORDINATE_WEIGHTS)
 
 
-def encode_symmetric(coordinates: sinusoid.SinusoidParams) -> np.ndarray:
+def encode_symmetric(coordinates: sinusoid.SinusoidParams,
+                     layout: GenomeLayout = SYMMETRIC_LAYOUT) -> np.ndarray:
     """The symmetric genes (13,) of eq. 1's parameters of the three leg coordinates (the
-    inverse of `symmetric_coordinates`; clipped to [0, 1])."""
+    inverse of `symmetric_coordinates`; clipped to [0, 1], so to `layout`'s ranges)."""
     w = float(coordinates.frequency_rad_s)
     a, b = np.asarray(coordinates.sin_gain_rad_s) / w, np.asarray(coordinates.cos_gain_rad_s) / w
     p1, p2 = _wrap(coordinates.sin_phase_rad), _wrap(coordinates.cos_phase_rad)
@@ -162,7 +170,7 @@ def encode_symmetric(coordinates: sinusoid.SinusoidParams) -> np.ndarray:
     for k, name in enumerate(COORDINATES):
         values[f"{name}_amplitude_rad"] = [a[k], b[k]]
         values[f"{name}_phase_rad"] = [p1[k], p2[k]]
-    return _encode(SYMMETRIC_LAYOUT, values)
+    return _encode(layout, values)
 
 
 def _wrap(phase) -> np.ndarray:
@@ -193,6 +201,10 @@ class Gait:
 GAITS = {
     "symmetric": Gait("pino_controller", SYMMETRIC_LAYOUT, decode_symmetric, encode_symmetric,
                       centred=True, fade_in_s=FADE_IN_S),
+    "symmetric_slow": Gait("pino_controller_slow", SLOW_LAYOUT,
+                           functools.partial(decode_symmetric, layout=SLOW_LAYOUT),
+                           functools.partial(encode_symmetric, layout=SLOW_LAYOUT),
+                           centred=True, fade_in_s=FADE_IN_S),
     "paper": Gait("pino_controller_paper", PAPER_LAYOUT, decode_paper,
                   lambda c: encode_paper(sinusoid.combine(c, COORDINATE_WEIGHTS)),
                   centred=False, fade_in_s=0.0),
@@ -667,6 +679,11 @@ def problem_for(sim: SimConfig, objective_names: tuple[str, ...] = ("pino_walk",
 def make(config) -> PinoControllerProblem:
     """The symmetric-gait problem of a `RunConfig`: its simulation setting and objectives."""
     return problem_for(config.sim, tuple(config.objectives), "symmetric")
+
+
+def make_slow(config) -> PinoControllerProblem:
+    """The symmetric-gait problem with w limited to 1.75-2.5 Hz (`SLOW_LAYOUT`)."""
+    return problem_for(config.sim, tuple(config.objectives), "symmetric_slow")
 
 
 def make_paper(config) -> PinoControllerProblem:
