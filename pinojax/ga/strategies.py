@@ -22,7 +22,8 @@ checkpoints like the GA (the strategy's state is a pytree of arrays carried in
 - The first population of a run is the loop's uniform random one. Its best genome is where
   the strategy starts (its mean); from generation 1 on the population is the strategy's.
 - Fitness is maximized by the first objective; evosax minimizes, so it is told the negative.
-  A diverged robot (-inf) ranks last.
+  A diverged robot (-inf) ranks last. With several objectives the others are recorded, and
+  the history's front is the generation's non-dominated designs, but only the first steers.
 
 evosax is an optional dependency (`pip install 'pinojax[es]'`); it is imported when an ES is
 first used.
@@ -34,6 +35,7 @@ import jax
 import jax.numpy as jnp
 
 from pinojax.ga.operators import primary, sanitize_fitness
+from pinojax.ga.pareto import first_occurrences, non_dominated_mask
 
 #: The strategies by name (`GAConfig.algorithm`) -> evosax class name.
 STRATEGIES = {"es": "Open_ES", "openai_es": "Open_ES", "pgpe": "PGPE", "snes": "SNES",
@@ -129,7 +131,11 @@ def step(name: str):
         samples, es_state = es.ask(key_ask, es_state, params)
         samples = samples.astype(population.dtype)
         archive = {"es": _typed_like(es_state, archive["es"]), "samples": samples}
-        return Bred(fitness, jnp.clip(samples, 0.0, 1.0), archive, fitness)
+        front = fitness
+        if fitness.shape[1] > 1:  # the history's front: the generation's distinct designs
+            on_front = non_dominated_mask(fitness) & first_occurrences(population)
+            front = jnp.where(on_front[:, None], fitness, -jnp.inf)
+        return Bred(fitness, jnp.clip(samples, 0.0, 1.0), archive, front)
 
     return _step
 
