@@ -90,7 +90,7 @@ SYMMETRIC_LAYOUT = GenomeLayout((
 #: The symmetric genome with w limited to 1.75-2.5 Hz (experiments/PINO.md, "Turning less":
 #: a slower variant of an evolved 3-Hz walker turns less than the hand march and falls less,
 #: and the GA's population gathers at 3 Hz before it finds one). Measured: at 4 x 32 x 30 its
-#: walkers fell more often than the full genome's, so it is an option, not the default).
+#: walkers fell more often than the full genome's, so it is an option, not the default.
 SLOW_LAYOUT = GenomeLayout(tuple(
     dataclasses.replace(s, high=2.5) if s.name == "frequency_hz" else s
     for s in SYMMETRIC_LAYOUT.segments))
