@@ -289,13 +289,11 @@ def gradient_report(problem, genes, windows_s=(0.05, 0.2, 0.5, 1.0, 2.0, None),
 
 def write_refined(folder: Path, problem, result: dict, original: dict) -> dict:
     """The refined robot as a best/-shaped folder: genome.json, robot.xml, trajectory.npz (the
-    MJX episode, `write_solution`), replay.json (the C engine's), refine.json (the steps)."""
+    MJX episode, `write_solution`) and replay.json (the C engine's); the caller writes the
+    steps (refine.json)."""
     best = result["best"]
     genes = best["genes"]
     fitness = np.asarray(problem.replay_fitness(genes, "alone"), float)
     written = problem.write_solution(folder, genes, fitness, seed=original.get("seed", 0))
     (folder / "replay.json").write_text(json.dumps({"native": best["native"]}, indent=1))
-    (folder / "refine.json").write_text(json.dumps({
-        "refined_from": original.get("genes"), "start": result["start"], "step": best["step"],
-        "history": result["history"]}, indent=1))
     return written
