@@ -39,7 +39,8 @@ import jax.numpy as jnp
 import numpy as np
 import tyro
 
-from pinojax import cli, replay, runner, show
+from pinojax import cli, replay, runner
+from pinojax.problems.coevolution import replay_genome
 from pinojax.config import RunConfig, SimConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import CHECKPOINTS_FOLDER, Checkpointer
@@ -122,7 +123,7 @@ def native_distances(genes: np.ndarray, sim: SimConfig, tolerance: float) -> dic
     out = {"distance_m": [], "time_alive_s": [], "fell": [], "diverged": []}
     t0 = time.perf_counter()
     for g in genes:
-        _, metrics = show.replay_genome(g, sim, until_stopped=True, tolerance=tolerance)
+        _, metrics = replay_genome(g, sim, until_stopped=True, tolerance=tolerance)
         summary = replay.native_summary(metrics, sim)
         for key, values in out.items():
             values.append(summary[key])

@@ -62,7 +62,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
     replay.json, the C engine's replay) plus the filmstrips of the walking end, the knee and
     the trivial end.
     Returns a row a seed: front size, walkers in MJX and in the C engine."""
-    from pinojax import show
+    from pinojax.problems.coevolution import show
     from pinojax.io import results
 
     rows = []

@@ -21,7 +21,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from pinojax import gait, replay, show
+from pinojax import gait, replay
+from pinojax.problems.coevolution import show
 from pinojax.io.checkpoint import CheckpointError
 from pinojax.robots import BIPED10, Layout
 

@@ -11,7 +11,6 @@ import contextlib
 import csv
 import dataclasses
 import io
-import json
 import os
 import re
 import sys
@@ -188,7 +187,7 @@ def parse_coevolve(argv) -> Coevolve:
     pre.add_argument("--preset", default="default")
     pre.add_argument("--problem", default=RunConfig().problem)
     known, _ = pre.parse_known_args(argv)
-    named = problems.presets(known.problem)
+    named = problems.presets(known.problem) or PRESETS
     default = Coevolve(config=named.get(known.preset, named["default"]))
     return parse(Coevolve, argv, default=default, prog="coevolve")
 
@@ -219,7 +218,7 @@ def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     flags = _flags_given(argv)
     # The defaults of the problem on the command line (its own presets, where it has them)
     try:
-        default = _fields_of_run(problems.presets(args.config.problem)["default"])
+        default = _fields_of_run((problems.presets(args.config.problem) or PRESETS)["default"])
     except (ValueError, ImportError, AttributeError, KeyError):
         default = _fields_of_run(PRESETS["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
@@ -318,34 +317,17 @@ def _print_summary(folder: Path, config: RunConfig) -> None:
     from pinojax.io import results
 
     best = results.load_best(folder)
+    problem = problems.make(config)
     front = folder / results.PARETO
     if front.is_file():  # a multi-objective run
         with front.open(newline="") as f:
             rows = list(csv.DictReader(f))
-        walkers = ""
-        if rows and "walks" in rows[0]:
-            walkers = f", {sum(row['walks'] == 'True' for row in rows)} of them walk"
-        print(f"final front: {len(rows)} distinct non-dominated designs{walkers} ({front})")
-    problem = problems.make(config)
+        extra = problem.front_summary(rows) if hasattr(problem, "front_summary") else ""
+        print(f"final front: {len(rows)} distinct non-dominated designs{extra} ({front})")
     if hasattr(problem, "summary_lines"):
-        lines = problem.summary_lines(best)
-    elif "episode" not in best:  # a problem other than a robot's: its best score
-        lines = [f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})"]
-    else:
-        lines = None
-    if lines is not None:
-        print("\n".join(lines))
-        print(f"results in {folder}")
-        return
-    body = "".join(f"{k} {v:.4f} m, " for k, v in best.get("lengths_m", {}).items())
-    ep = best["episode"]
-    alive = ep.get("time_alive_s", ep.get("time_walked_s"))
-    print(f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); {body}"
-          f"walked {ep['distance_m']:.3f} m in {alive:.2f} s{' then fell' if ep['fell'] else ''}")
-    if "walks" in ep:
-        print(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: {ep['steps']} "
-              f"alternating steps, mean forward speed {ep['speed_m_s']:.3f} m/s, upper body "
-              f"tilted {ep['tilt_max_deg']:.1f} deg at most")
+        print("\n".join(problem.summary_lines(best)))
+    else:  # the best score
+        print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
     selection = folder / "best" / "selection.csv"
     if selection.is_file():
         with selection.open(newline="") as f:
@@ -357,81 +339,6 @@ def _print_summary(folder: Path, config: RunConfig) -> None:
             print(f"best/ is {origin} of seed {chosen['seed']}, chosen among {len(rows)} "
                   f"candidates by their replays ({selection})")
     print(f"results in {folder}")
-
-
-def _add_refine_parser(sub) -> None:
-    from pinojax.refine import RefineConfig
-
-    refine = sub.add_parser("refine", help="refine an evolved biped by gradient ascent through "
-                            "the MJX episode (optax), checked by C-engine replays")
-    refine.add_argument("path", type=Path, help="a run folder (its best/) or a folder with "
-                        "genome.json and robot.xml")
-    defaults = RefineConfig()
-    refine.add_argument("--steps", type=int, default=defaults.steps)
-    refine.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
-                        help="Adam's learning rate, gene units per step")
-    refine.add_argument("--window-s", type=float, default=defaults.window_s,
-                        help="truncation window of the gradient [s]")
-    refine.add_argument("--clip-norm", type=float, default=defaults.clip_norm)
-    refine.add_argument("--replay-every", type=int, default=defaults.replay_every,
-                        help="steps between C-engine replays")
-    refine.add_argument("--backtrack", type=float, default=defaults.backtrack,
-                        help="undo a step whose surrogate falls this fraction below the best")
-    refine.add_argument("--morphology", action="store_true",
-                        help="refine the link lengths too")
-    refine.add_argument("--gradient-report", action="store_true",
-                        help="first measure the gradient against the window (gradient.json)")
-    refine.add_argument("--out", type=Path, default=None,
-                        help="where the refined robot goes (default: PATH/refined, or "
-                        "RUN/refined for a run folder)")
-
-
-def _refine_main(args, parser) -> int:
-    """`python -m pinojax refine PATH`: see `pinojax.refine`."""
-    import numpy as np
-
-    from pinojax import refine
-    from pinojax.io.lock import RunFolderLock
-
-    try:
-        config = refine.RefineConfig(
-            steps=args.steps, learning_rate=args.learning_rate, window_s=args.window_s,
-            clip_norm=args.clip_norm, morphology=args.morphology,
-            replay_every=args.replay_every, backtrack=args.backtrack)
-        folder, original, sim = refine.load_solution(args.path)
-        run_dir = folder.parent if folder.name == "best" else None
-        out = args.out or ((run_dir or folder) / "refined")
-        lock = RunFolderLock(run_dir) if run_dir is not None else contextlib.nullcontext()
-        with lock:
-            problem = refine.coevolution_problem(sim)
-            out.mkdir(parents=True, exist_ok=True)
-            if args.gradient_report:
-                rows = refine.gradient_report(problem, np.asarray(original["genes"]))
-                (out / "gradient.json").write_text(json.dumps(rows, indent=1))
-                for row in rows:
-                    print(f"window {row['window_s']:5.2f} s: |grad| {row['grad_norm_mean']:.3g}"
-                          f" +- {row['grad_norm_std']:.3g}, direction spread "
-                          f"{row['direction_spread']:.3f}")
-            result = refine.refine(problem, np.asarray(original["genes"]), config, log=print)
-            (out / "refine.json").write_text(json.dumps(
-                {"config": dataclasses.asdict(config), "start": result["start"],
-                 "best_step": None if result["best"] is None else result["best"]["step"],
-                 "history": result["history"]}, indent=1))
-            if result["best"] is None:
-                print(f"refine: no refined genome walked farther than the original in the C "
-                      f"engine ({result['start']['forward_m']:.3f} m); nothing written but "
-                      f"{out / 'refine.json'}")
-                return 1
-            refine.write_refined(out, problem, result, original)
-            native = result["best"]["native"]
-            print(f"refined (step {result['best']['step']}): the C engine walks "
-                  f"{native['forward_m']:.3f} m in {native['time_alive_s']:.2f} s (was "
-                  f"{result['start']['forward_m']:.3f} m); robot in {out}")
-    except (ValueError, OSError) as error:
-        parser.exit(2, f"pinojax: error: {error}\n")
-    except KeyboardInterrupt:
-        parser.exit(130, "pinojax: interrupted\n")
-    return 0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -453,12 +360,14 @@ def main(argv=None) -> int:
                       "the run names, to let show load it: a run folder never loads code itself")
     sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
-    _add_refine_parser(sub)
+    from pinojax import refine
+
+    refine.add_command(sub)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
     args = parser.parse_args(argv)
     if args.command == "refine":
-        return _refine_main(args, parser)
+        return refine.command(args, parser)
     from pinojax import problems
     from pinojax.io import results
     from pinojax.io.lock import RunFolderLock

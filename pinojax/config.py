@@ -94,8 +94,8 @@ class SimConfig:
     touchdown_height_m: float = 0.001
     """A foot whose lowest point is this close to the floor has touched down [m]."""
     walk_min_steps: int = 4
-    """Alternating steps an episode needs to count as a walk (with the conditions of
-    `pinojax.gait.walks`)."""
+    """Alternating steps an episode needs to count as a walk (with the other conditions of
+    `pinojax.gait`)."""
     walk_min_speed_m_s: float = 0.02
     """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
     push_max_m_s: float = 0.04
@@ -351,8 +351,7 @@ class RunConfig:
             d["objectives"] = (d.pop("objective"),)
         if "generations" in ga:
             d.setdefault("generations", ga.pop("generations"))
-        if d.pop("robot", "biped10") != "biped10":
-            raise ValueError("unknown robot")
+        d.pop("robot", None)  # named by folders of the first version: the problem's robot
         known = {f.name for f in dataclasses.fields(SimConfig)}
         sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
         return RunConfig(ga=GAConfig(**ga), sim=sim, **d)

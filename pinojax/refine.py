@@ -33,6 +33,7 @@ spread of the gradient against the window) shows why.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
@@ -179,11 +180,9 @@ def _control_steps(sim: SimConfig, seconds: float) -> int:
 def native_walk(problem, genes) -> dict:
     """The genome (G,) replayed in the C engine (float64) on the robot.xml it makes: forward
     distance [m], time alive [s], steps, whether it walks, and its walk and walk_distance."""
-    from pinojax import show
-
     lengths = np.asarray(problem.lengths(jnp.asarray(genes)), dtype=float)
     model = mujoco.MjModel.from_xml_string(problem.robot_xml(lengths))
-    _, metrics = show.replay_genome(np.asarray(genes), problem.sim, mj_model=model)
+    _, metrics = problem.native_episode(np.asarray(genes), mj_model=model)
     m = replay.native_episode_metrics(metrics)
     with jax.enable_x64(True):
         walk, walk_distance = np.asarray(objectives.evaluate(("walk", "walk_distance"), m,
@@ -297,3 +296,77 @@ def write_refined(folder: Path, problem, result: dict, original: dict) -> dict:
     written = problem.write_solution(folder, genes, fitness, seed=original.get("seed", 0))
     (folder / "replay.json").write_text(json.dumps({"native": best["native"]}, indent=1))
     return written
+
+
+# -- the command line ------------------------------------------------------------------------
+
+def add_command(sub) -> None:
+    """The `refine` subcommand of `python -m pinojax` (`sub`: its subparsers)."""
+    refine = sub.add_parser("refine", help="refine an evolved biped by gradient ascent through "
+                            "the MJX episode (optax), checked by C-engine replays")
+    refine.add_argument("path", type=Path, help="a run folder (its best/) or a folder with "
+                        "genome.json and robot.xml")
+    defaults = RefineConfig()
+    refine.add_argument("--steps", type=int, default=defaults.steps)
+    refine.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
+                        help="Adam's learning rate, gene units per step")
+    refine.add_argument("--window-s", type=float, default=defaults.window_s,
+                        help="truncation window of the gradient [s]")
+    refine.add_argument("--clip-norm", type=float, default=defaults.clip_norm)
+    refine.add_argument("--replay-every", type=int, default=defaults.replay_every,
+                        help="steps between C-engine replays")
+    refine.add_argument("--backtrack", type=float, default=defaults.backtrack,
+                        help="undo a step whose surrogate falls this fraction below the best")
+    refine.add_argument("--morphology", action="store_true",
+                        help="refine the link lengths too")
+    refine.add_argument("--gradient-report", action="store_true",
+                        help="first measure the gradient against the window (gradient.json)")
+    refine.add_argument("--out", type=Path, default=None,
+                        help="where the refined robot goes (default: PATH/refined, or "
+                        "RUN/refined for a run folder)")
+
+
+def command(args, parser) -> int:
+    """`python -m pinojax refine PATH` (`args` parsed by `add_command`'s parser; `parser`
+    exits with a one-line error): refine, write, and say what came of it."""
+    from pinojax.io.lock import RunFolderLock
+
+    try:
+        config = RefineConfig(
+            steps=args.steps, learning_rate=args.learning_rate, window_s=args.window_s,
+            clip_norm=args.clip_norm, morphology=args.morphology,
+            replay_every=args.replay_every, backtrack=args.backtrack)
+        folder, original, sim = load_solution(args.path)
+        run_dir = folder.parent if folder.name == "best" else None
+        out = args.out or ((run_dir or folder) / "refined")
+        lock = RunFolderLock(run_dir) if run_dir is not None else contextlib.nullcontext()
+        with lock:
+            problem = coevolution_problem(sim)
+            out.mkdir(parents=True, exist_ok=True)
+            if args.gradient_report:
+                rows = gradient_report(problem, np.asarray(original["genes"]))
+                (out / "gradient.json").write_text(json.dumps(rows, indent=1))
+                for row in rows:
+                    print(f"window {row['window_s']:5.2f} s: |grad| {row['grad_norm_mean']:.3g}"
+                          f" +- {row['grad_norm_std']:.3g}, direction spread "
+                          f"{row['direction_spread']:.3f}")
+            result = refine(problem, np.asarray(original["genes"]), config, log=print)
+            (out / "refine.json").write_text(json.dumps(
+                {"config": dataclasses.asdict(config), "start": result["start"],
+                 "best_step": None if result["best"] is None else result["best"]["step"],
+                 "history": result["history"]}, indent=1))
+            if result["best"] is None:
+                print(f"refine: no refined genome walked farther than the original in the C "
+                      f"engine ({result['start']['forward_m']:.3f} m); nothing written but "
+                      f"{out / 'refine.json'}")
+                return 1
+            write_refined(out, problem, result, original)
+            native = result["best"]["native"]
+            print(f"refined (step {result['best']['step']}): the C engine walks "
+                  f"{native['forward_m']:.3f} m in {native['time_alive_s']:.2f} s (was "
+                  f"{result['start']['forward_m']:.3f} m); robot in {out}")
+    except (ValueError, OSError) as error:
+        parser.exit(2, f"pinojax: error: {error}\n")
+    except KeyboardInterrupt:
+        parser.exit(130, "pinojax: interrupted\n")
+    return 0

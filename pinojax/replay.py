@@ -65,7 +65,7 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
 
 
 # --------------------------------------------------------------------------------------------
-# Episode metrics in NumPy, mirroring `rollout.control_step` (helpers for `pinojax.show`)
+# Episode metrics in NumPy, mirroring `rollout.control_step` (helpers for the C-engine replays)
 # --------------------------------------------------------------------------------------------
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -376,7 +377,7 @@ def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, his
         f"{config.seeds} x {config.ga.population_size} genomes on {config.devices} "
         f"{jax.devices()[0].platform} device(s))")
 
-    bar = _progress_bar(progress, start, config.generations)
+    bar = _progress_bar(progress, start, config.generations, log)
     generation = start
     with _StopRequest() as stop:
         while generation < config.generations and not _any_process(stop.requested):
@@ -466,11 +467,36 @@ def final_screen(compiled, state, generation: int, config: RunConfig, problem):
     return screened.fitness
 
 
-def _progress_bar(enabled, start, total):
+def _progress_bar(enabled, start, total, log=print):
+    """tqdm's bar on a terminal; where stderr is not one (a log file, a batch job), progress
+    lines (`ProgressLines`) instead of the bar's frames; None when not `enabled`."""
     if not enabled:
         return None
+    if not sys.stderr.isatty():
+        return ProgressLines(start, total, log)
     from tqdm.auto import tqdm
     return tqdm(total=total, initial=start, unit="gen", dynamic_ncols=True)
+
+
+class ProgressLines:
+    """Progress as lines for a log: one every `every` generations (about ten a run) and at the
+    last, "generation 5/15: best ... mean ... (2.1 s/gen)"."""
+
+    def __init__(self, start: int, total: int, log=print, every: int | None = None):
+        self.n, self.total, self.log = start, total, log
+        self.every = every or max(1, total // 10)
+        self.text = ""
+
+    def set_postfix_str(self, text: str) -> None:
+        self.text = text
+
+    def update(self, count: int = 1) -> None:
+        self.n += count
+        if self.n % self.every == 0 or self.n == self.total:
+            self.log(f"generation {self.n}/{self.total}: {self.text}")
+
+    def close(self) -> None:
+        pass
 
 
 def _update_bar(bar, rows, wall):

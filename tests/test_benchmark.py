@@ -17,6 +17,10 @@ import pytest
 from conftest import load_experiment
 
 
+# The benchmark and profile scripts' compiles: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def benchmark():
     module = load_experiment("benchmark")

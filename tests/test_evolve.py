@@ -29,6 +29,10 @@ TINY = RunConfig(
 FITNESS_COLUMNS = ("fitness/best", "fitness/mean", "fitness/std", "episode/distance_best_m")
 
 
+# Whole runs and their compiles: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
+
+
 def read_history(folder):
     with open(folder / "history.csv", newline="") as f:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]

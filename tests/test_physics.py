@@ -12,7 +12,12 @@ from pinojax.control import matsuoka
 from pinojax.control.pd import pd_torque
 from pinojax.robots import BIPED10, biped10
 
+
 LENGTHS = biped10.lengths_from_leg(0.12, 0.09)  # not the nominal robot: the edit is exercised
+
+
+# MJX rollouts compiled against the C engine: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
 
 
 def records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints, velocity, steps):

@@ -75,7 +75,7 @@ def flight(problem):
 STEPS = 500
 
 
-
+@pytest.mark.slow
 def test_mjx_steps_the_humanoid_like_the_c_engine(problem, flight):
     """0.5 s of the humanoid holding its posture under PD (1 ms steps), float64: qpos within
     1e-6. (At 2 ms steps the two differ by 4e-3 after 0.5 s.)"""

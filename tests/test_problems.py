@@ -39,7 +39,7 @@ for algorithm in json.loads(sys.argv[3]):
     assert cli.coevolve_main(["--resume", run + "/split", "--problem", "zdt_problem:make",
                               "--generations", "6", "--no-progress", "--no-render"]) == 0
 loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.rollout",
-                                                  "pinojax.problems.coevolution", "pinojax.show"))]
+                                                  "pinojax.problems.coevolution"))]
 print("LOADED", json.dumps(loaded))
 """
 
@@ -221,7 +221,7 @@ def test_remembers_recent_simulates_a_repeated_genome_once():
 
 def test_a_front_is_written_as_distinct_designs_with_their_gait_and_walkers(tmp_path):
     """`write_front` of a front with a repeated design, where a stub's `describe` says which
-    designs walk: pareto.csv holds each design once with its gait class, front/member-<i>/
+    designs walk (its `front_kept` column): pareto.csv holds each design once with its gait class, front/member-<i>/
     holds each walker (i: its row), walking_end/ the walker of the highest first objective,
     trivial_end/ the last row, and the figure is drawn."""
     from zdt_problem import ZDT1
@@ -229,6 +229,8 @@ def test_a_front_is_written_as_distinct_designs_with_their_gait_and_walkers(tmp_
     from pinojax.io import results
 
     class Walkers(ZDT1):
+        front_kept, front_label = "walks", "gait"  # the columns write_front reads
+
         def describe(self, genes):
             walks = np.asarray(genes)[:, 0] > 0.5
             return {**super().describe(genes), "walks": walks,

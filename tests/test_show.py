@@ -1,4 +1,4 @@
-"""Seeing and checking an evolved robot: `pinojax.show` on a tiny run, and the native replay.
+"""Seeing and checking an evolved robot: the biped's `show` on a tiny run, and the native replay.
 
 The replay is checked against MJX as the oracle: the suite is float64 on both sides with the same
 timestep, so the C engine must reproduce the MJX episode almost to round-off, and end it the
@@ -21,15 +21,21 @@ import numpy as np
 import pytest
 from test_evolve import TINY  # tests/ is on sys.path under pytest's default import mode
 
-from pinojax import cli, problems, runner, show
-from pinojax.problems.coevolution import LAYOUT
+from pinojax import cli, problems, runner
+from pinojax.problems.coevolution import LAYOUT, show
+from pinojax.problems.coevolution import problem as biped
 from pinojax.io.checkpoint import CheckpointError
 from pinojax.viz import render
+
 
 # Same SimConfig as test_evolve's TINY, so the compiled generation step and the recorded
 # trajectory are shared through runner's caches when both files run in one session.
 SHOW_RUN = dataclasses.replace(TINY, generations=2)
 REPLAY_TOLERANCE_M = 1e-9  # measured at most 3e-11; see the docstring
+
+
+# A run, its video and the C engine's replay: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
@@ -134,7 +140,7 @@ def test_native_metrics_follow_the_rollout_rules_for_walking_falling_and_stallin
     endings = []
     for genes in genomes:
         record, metrics = long_trajectory(jnp.asarray(genes))
-        native_record, native = show.replay_genome(genes, TINY.sim, steps=400)
+        native_record, native = biped.replay_genome(genes, TINY.sim, steps=400)
         native = show.replay.native_summary(native, TINY.sim)
         mjx = {"distance_m": float(metrics.distance_m), "fell": bool(metrics.fell),
                "stalled": bool(metrics.stalled), "diverged": bool(metrics.diverged),
@@ -187,20 +193,20 @@ def test_a_native_replay_asked_again_is_remembered_and_equals_a_fresh_one(shown)
     folder, _, _ = shown
     run = show.load_run(folder)
     genes, sim = run.best["genes"], run.config.sim
-    show._RECENT_REPLAYS.clear()
-    stopped = show.replay_genome(genes, sim, mj_model=run.mj_model, steps=40, until_stopped=True)
-    assert len(show._RECENT_REPLAYS) == 1
+    biped._RECENT_REPLAYS.clear()
+    stopped = biped.replay_genome(genes, sim, mj_model=run.mj_model, steps=40, until_stopped=True)
+    assert len(biped._RECENT_REPLAYS) == 1
     # The same robot loaded again (another MjModel, the same compiled bytes), the full episode
     # asked for: served from the episode above, which did not stop in 40 steps
     assert bool(stopped[1]["alive"]) and len(stopped[0]["time_s"]) == 40
-    again = show.replay_genome(genes, sim, mj_model=mujoco.MjModel.from_xml_path(
+    again = biped.replay_genome(genes, sim, mj_model=mujoco.MjModel.from_xml_path(
         str(folder / "best" / "robot.xml")), steps=40)
-    assert len(show._RECENT_REPLAYS) == 1
-    show._RECENT_REPLAYS.clear()
-    fresh = show.replay_genome(genes, sim, mj_model=run.mj_model, steps=40)
+    assert len(biped._RECENT_REPLAYS) == 1
+    biped._RECENT_REPLAYS.clear()
+    fresh = biped.replay_genome(genes, sim, mj_model=run.mj_model, steps=40)
     for record in (stopped[0], again[0]):
         for name, values in fresh[0].items():
             np.testing.assert_array_equal(record[name], values)
     # Another number of steps is another episode
-    show.replay_genome(genes, sim, mj_model=run.mj_model, steps=20)
-    assert len(show._RECENT_REPLAYS) == 2
+    biped.replay_genome(genes, sim, mj_model=run.mj_model, steps=20)
+    assert len(biped._RECENT_REPLAYS) == 2

@@ -13,6 +13,10 @@ from pinojax.problems.coevolution import LAYOUT
 from pinojax.robots import BIPED10
 
 
+# The biped's episode compiled: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def starts(biped, nominal_mjx):
     """Initial MJX data and phenotypes of 16 random genomes (float64)."""

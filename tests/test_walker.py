@@ -8,10 +8,11 @@ import subprocess
 import sys
 
 import mujoco
-import numpy as np
 import pytest
 
-from pinojax import replay, show
+from pinojax import replay
+from pinojax.io import results
+from pinojax.problems.coevolution import replay_genome, show
 from pinojax.config import SimConfig
 
 WALKER = pathlib.Path(__file__).resolve().parents[1] / "experiments/results/walkers/seed-0"
@@ -19,7 +20,6 @@ WALKER = pathlib.Path(__file__).resolve().parents[1] / "experiments/results/walk
 MJX_FLOAT32 = """
 import json, sys
 import jax.numpy as jnp
-import numpy as np
 from pinojax import gait
 from pinojax.problems.coevolution import CoevolutionProblem
 from pinojax.config import SimConfig
@@ -32,6 +32,10 @@ print(json.dumps({"dtype": str(record["qpos"].dtype), "walks": bool(gait.walks(m
 """
 
 
+# The committed walker's 5-s episodes, in a second process too: deselect with -m "not slow".
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def walker():
     return json.loads((WALKER / "genome.json").read_text())
@@ -40,14 +44,14 @@ def walker():
 def test_the_recorded_episode_is_a_walk(walker):
     episode = walker["episode"]
     assert episode["walks"] and not episode["fell"] and episode["steps"] >= 8
-    with np.load(WALKER / "trajectory.npz") as npz:
-        time_s, alive = npz["time_s"], npz["alive"]
-    assert time_s[-1] == pytest.approx(5.0, abs=2e-3) and alive.all()
+    npz = results.load_trajectory(WALKER / "trajectory.npz", ("time_s", "qpos", "alive"))
+    assert npz["time_s"][-1] == pytest.approx(5.0, abs=2e-3)
+    assert show.stop_index(npz["alive"]) == len(npz["alive"]) - 1  # never stopped
 
 
 def test_walks_in_the_c_engine(walker):
     model = mujoco.MjModel.from_xml_path(str(WALKER / "robot.xml"))
-    _, metrics = show.replay_genome(walker["genes"], SimConfig(), mj_model=model)
+    _, metrics = replay_genome(walker["genes"], SimConfig(), mj_model=model)
     native = replay.native_summary(metrics, SimConfig())
     assert native["walks"], native
     assert native["time_alive_s"] == pytest.approx(5.0, abs=2e-3)

@@ -35,22 +35,10 @@ import numpy as np
 
 from pinojax.config import ALGORITHMS, GAConfig
 from pinojax.ga import selection, strategies
+from pinojax.ga.bred import Bred
 from pinojax.ga.operators import elite_indices, next_generation, offspring, primary
 from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominated_mask,
                                non_dominated_rank, vega_select)
-
-
-class Bred(NamedTuple):
-    """What one step of an algorithm returns."""
-
-    fitness: jax.Array
-    """(P, K) the evaluated population's fitness as recorded (carried genomes keep theirs)."""
-    population: jax.Array
-    """(P, G) the next population."""
-    archive: dict
-    """What the algorithm carries to the next generation."""
-    front: jax.Array
-    """(N, K) fitness of the algorithm's current non-dominated set; rows of -inf are empty."""
 
 
 class Algorithm(NamedTuple):

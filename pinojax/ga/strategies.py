@@ -34,6 +34,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from pinojax.ga.bred import Bred
 from pinojax.ga.operators import primary, sanitize_fitness
 from pinojax.ga.pareto import first_occurrences, non_dominated_mask
 
@@ -109,7 +110,6 @@ def step(name: str):
     """`step(key, state, fitness, ga) -> Bred` of strategy `name`: tell the strategy the fitness
     of the samples it drew (at generation 0: start it at the best random genome), then ask it
     for the next population."""
-    from pinojax.ga.algorithms import Bred
 
     def _step(key, state, fitness, ga):
         population = state.population

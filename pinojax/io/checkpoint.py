@@ -460,7 +460,7 @@ def _describe_signature(signature: dict[str, Any]) -> str:
 
 
 def _describe_differences(saved: Any, expected: Any) -> str:
-    """One line naming each differing entry: ``robot='pino' (this run: 'biped10')``."""
+    """One line naming each differing entry: ``sim.timestep_s=0.001 (this run: 0.0002)``."""
     saved_flat, expected_flat = _flatten_dict(saved), _flatten_dict(expected)
     missing = object()
     parts = []

@@ -573,8 +573,10 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     """pareto.csv (the front's distinct designs sorted by the first objective, with the
     problem's `describe` columns), figures/pareto.png, and in front/ the members written as
     `Problem.write_solution` writes a genome: knee/ (the knee point), walking_end/ and
-    trivial_end/ (`FRONT_ENDS`) and member-<i>/ for every member whose `describe` says it walks
-    (i: its row in pareto.csv), of one seed's final non-dominated set (F, G), (F, K)."""
+    trivial_end/ (`FRONT_ENDS`; walking_end/ is the first member kept) and member-<i>/ for every
+    member kept: whose `describe` column named by the problem's `front_kept` is true (i: its
+    row in pareto.csv), of one seed's final non-dominated set (F, G), (F, K). The problem's
+    `front_label` column, if any, labels the points of figures/pareto.png."""
     from pinojax.viz import plots
 
     folder = Path(folder)
@@ -599,20 +601,22 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     if not rows:
         return
     knee = knee_index(fitness)
-    walks = np.asarray(columns.get("walks", np.zeros(len(rows), bool)), bool)
+    kept_column = getattr(problem, "front_kept", None)
+    kept = np.asarray(columns.get(kept_column, np.zeros(len(rows), bool)), bool)
     members = {"front/knee": knee, "front/trivial_end": len(rows) - 1}
-    if walks.any():
-        members["front/walking_end"] = int(np.argmax(walks))  # rows run from high to low
-    members.update({f"front/member-{i}": i for i in np.flatnonzero(walks)})
+    if kept.any():
+        members["front/walking_end"] = int(np.argmax(kept))  # rows run from high to low
+    members.update({f"front/member-{i}": i for i in np.flatnonzero(kept)})
     for name, i in members.items():
         problem.write_solution(folder / name, genomes[i], fitness[i], seed=seed)
     if fitness.shape[1] == 2:
-        labels = np.asarray(columns.get("gait", columns.get("trivial", [""] * len(rows))))
+        labels = np.asarray(columns.get(getattr(problem, "front_label", None), [""] * len(rows)))
+        summary = getattr(problem, "front_summary", None)
         marks = {str(label): labels == label for label in dict.fromkeys(labels.tolist()) if label}
         plots.plot_pareto(fitness, np.ones(len(fitness), bool), problem.objectives,
                           folder / "figures" / "pareto.png", marks=marks, knee=knee,
-                          title=f"final front: {len(fitness)} distinct non-dominated designs, "
-                                f"{int(walks.sum())} walk")
+                          title=f"final front: {len(fitness)} distinct non-dominated designs"
+                                f"{summary(rows) if summary else ''}")
 
 
 def write_figures(out_dir, history: list[dict], problem) -> None:

@@ -1,7 +1,9 @@
 """Problems: what is evolved, behind one interface (`Problem`), registered by name.
 
 The evolution loop, the runner, the run folder, `show` and the command line use only the
-interface, so a new experiment is a new module and one `register` line. Registered problems
+interface, so a new experiment is a new package (or module) and one `register` line: the
+biped's co-evolution (`coevolution/`), PINO's controller (`pino_controller/`) and the test
+functions (`functions`); the two robot problems share `robot.RobotProblem`. Registered problems
 are imported when first made, so a run of one problem never imports another's code (a
 benchmark function does not import MuJoCo).
 """
@@ -23,7 +25,7 @@ _REGISTRY: dict[str, str | Callable] = {
 }
 #: Problems with run configs of their own (`--preset`): "module:function" of
 #: `presets(problem name) -> {preset name: RunConfig}`.
-_PRESETS: dict[str, str] = {
+_PRESETS: dict[str, str | Callable] = {
     "pino_controller": "pinojax.problems.pino_controller:presets",
     "pino_controller_paper": "pinojax.problems.pino_controller:presets",
     "pino_controller_slow": "pinojax.problems.pino_controller:presets",
@@ -32,10 +34,15 @@ _PRESETS: dict[str, str] = {
 }
 
 
-def register(name: str, factory: str | Callable) -> None:
+def register(name: str, factory: str | Callable,
+             presets: str | Callable | None = None) -> None:
     """Register `factory(config: RunConfig) -> Problem` under `name` (or "module:function",
-    imported when the problem is first made)."""
+    imported when the problem is first made) and, if given, its run configs:
+    `presets(name) -> {preset name: RunConfig}` (or "module:function"), which `--preset`
+    then picks from instead of `pinojax.config.PRESETS`."""
     _REGISTRY[name] = factory
+    if presets is not None:
+        _PRESETS[name] = presets
 
 
 def names() -> tuple[str, ...]:
@@ -60,14 +67,14 @@ def _load(reference: str) -> Callable:
     return getattr(importlib.import_module(module), function)
 
 
-def presets(name: str) -> dict:
-    """The named run configs (`--preset`) of the problem `name`: its own where it declares
-    them (experiment A's 10-s episodes and table 1, say), else `pinojax.config.PRESETS`."""
-    from pinojax.config import PRESETS
-
+def presets(name: str) -> dict | None:
+    """The named run configs (`--preset`) of the problem `name` where it declares its own
+    (experiment A's 10-s episodes and table 1, say), else None: the problem runs with
+    `pinojax.config.PRESETS`."""
     if name in _PRESETS:
-        return _load(_PRESETS[name])(name)
-    return PRESETS
+        declared = _PRESETS[name]
+        return (_load(declared) if isinstance(declared, str) else declared)(name)
+    return None
 
 
 def make(config) -> Problem:

@@ -58,7 +58,11 @@ class Problem(Protocol):
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
 
     # Optional: summary_lines(best: dict) -> list[str], what the command line prints of
-    # best/genome.json when a run ends (without it, the biped's lines, or the best score).
+    # best/genome.json when a run ends (without it, the best score); front_summary(rows) -> str,
+    # what it adds to its line on a multi-objective run's front (pareto.csv's rows);
+    # front_kept and front_label, the names of pareto.csv columns (of `describe`): the members
+    # whose boolean `front_kept` is true are also written to front/member-<i>/, and
+    # `front_label` labels the points of figures/pareto.png.
 
     # Optional: program_settings() -> dict, JSON-able, of everything beyond `fingerprint()`,
     # `objectives` and the input shapes that shapes the traced generation step (the simulation's

@@ -357,3 +357,23 @@ def filmstrip(
     path.parent.mkdir(parents=True, exist_ok=True)
     strip.save(path)
     return path
+
+
+def episode_filmstrip(mj_model: mujoco.MjModel, qpos: np.ndarray, time_s: np.ndarray,
+                      alive: np.ndarray, path: str | os.PathLike, *, num_frames: int = 8,
+                      distance_m: float = 2.0, track_body: str | int = "pelvis") -> Path:
+    """`num_frames` evenly spaced frames (240 x 320) of the walked part of a recorded episode
+    (from the first sample to the one at which the robot stopped, both included), each labelled
+    with its time [s], side by side in one PNG at `path` (`filmstrip`).
+
+    `qpos` (T, nq), `time_s` (T,) and `alive` (T,), as trajectory.npz holds them; `alive` is
+    False from the step the robot stopped (fell, stalled or diverged)."""
+    alive = np.asarray(alive, dtype=bool)
+    stopped = np.flatnonzero(~alive)
+    stop = int(stopped[0]) if len(stopped) else len(alive) - 1
+    shown = np.unique(np.rint(np.linspace(0, stop, num_frames)).astype(int))
+    # One row of qpos per frame: timestep 1 s at 1 fps renders every row given
+    frames = render_trajectory(mj_model, np.asarray(qpos)[shown], timestep_s=1.0, fps=1.0,
+                               width=240, height=320, distance_m=distance_m,
+                               track_body=track_body)
+    return filmstrip(frames, path, num_frames=len(shown), times_s=np.asarray(time_s)[shown])

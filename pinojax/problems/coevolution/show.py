@@ -23,22 +23,18 @@ Shapes: `T` recorded control steps, `nq` generalized positions, `N` video frames
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
 import warnings
 from pathlib import Path
 
-import jax
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import replay
+from pinojax import problems, replay
 from pinojax.config import RunConfig
 from pinojax.io import mjcf, results
 from pinojax.io.checkpoint import CheckpointError
-from pinojax.problems.coevolution import LAYOUT, problem_for
 
 VIDEO_FPS = 30.0
 AFTER_STOP_S = 0.5
@@ -82,7 +78,7 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     results.check_results(folder)
     best = results.load_best(folder, best_dir)
     genes = best.get("genes")
-    size = LAYOUT.size
+    size = problems.make(config).genome.size
     if (not isinstance(genes, list) or len(genes) != size
             or not all(isinstance(g, (int, float)) for g in genes)
             or not isinstance(best.get("episode"), dict)):
@@ -157,16 +153,11 @@ def write_filmstrip(run: Run, path=None) -> str:
     with its time, side by side in one PNG (fig. 8); default path figures/filmstrip.png."""
     from pinojax.viz import render
 
-    stop = stop_index(run.trajectory["alive"])
-    shown = np.unique(np.rint(np.linspace(0, stop, FILMSTRIP_FRAMES)).astype(int))
-    # One row of qpos per frame: timestep 1 s at 1 fps renders every row given
-    frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][shown], timestep_s=1.0,
-                                      fps=1.0, width=240, height=320, distance_m=2.0,
-                                      track_body=TRACK_BODY)
+    t = run.trajectory
     path = run.folder / results.FILMSTRIP if path is None else path
-    return str(render.filmstrip(frames, path,
-                                num_frames=len(shown),
-                                times_s=run.trajectory["time_s"][shown]))
+    return str(render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], path,
+                                        num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
+                                        track_body=TRACK_BODY))
 
 
 def write_joint_plot(run: Run, path=None) -> str:
@@ -188,69 +179,9 @@ def write_joint_plot(run: Run, path=None) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
-                  steps: int | None = None, until_stopped: bool = False,
-                  tolerance: float | None = None):
-    """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
-
-    The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
-    the genome's lengths. The controller and PD gains are the co-evolution problem's, so this
-    is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
-    `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
-    See `pinojax.replay.native_episode` for the record and the metrics.
-    """
-    from pinojax.robots import Layout
-
-    key = _replay_key(genes, sim, mj_model, steps, tolerance)
-    full = sim.control_steps if steps is None else steps
-    for stopped in ((until_stopped,) if until_stopped else (False, True)):
-        hit = _RECENT_REPLAYS.get((key, stopped))
-        # An episode ended "until stopped" that never stopped is the full episode.
-        if hit is not None and (stopped == until_stopped or len(hit[0]["time_s"]) == full):
-            return copy.deepcopy(hit)
-    problem = problem_for(sim)  # built outside the x64 context: shared, cached
-    with jax.enable_x64(True):
-        phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
-        if mj_model is None:
-            mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
-        elif tolerance is not None:
-            mj_model = copy.deepcopy(mj_model)  # leave the caller's model as it was
-        if tolerance is not None:
-            mj_model.opt.tolerance = tolerance
-        layout = Layout.from_model(problem.robot, mj_model)
-        result = replay.native_episode(
-            mj_model, layout, sim, problem.controller, phenotype.controller,
-            np.asarray(phenotype.initial.joint_angles_rad),
-            np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
-            until_stopped=until_stopped, **problem.pd_gains)
-    if key is not None:
-        _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
-        while len(_RECENT_REPLAYS) > 4:
-            del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]
-    return result
-
-
-#: The last few C-engine episodes (`replay_genome`), by genome, model, settings and length:
-#: choosing best/ replays the chosen robot, and `show` then replays it again for its report.
-_RECENT_REPLAYS: dict = {}
-
-
-def _replay_key(genes, sim, mj_model, steps, tolerance):
-    """What determines a C-engine episode: the genes, the settings, the model's compiled
-    bytes (None: the robot compiled from the genes), the steps and the solver tolerance."""
-    model = b"" if mj_model is None else _model_bytes(mj_model)
-    return (np.asarray(genes, np.float64).tobytes(), sim, model, steps, tolerance)
-
-
-def _model_bytes(mj_model: mujoco.MjModel) -> bytes:
-    buffer = np.zeros(mujoco.mj_sizeModel(mj_model), np.uint8)
-    mujoco.mj_saveModel(mj_model, None, buffer)
-    return buffer.tobytes()
-
-
 def native_replay(run: Run):
     """The best genome's full episode in the C engine on best/robot.xml: (record, metrics)."""
-    return replay_genome(run.best["genes"], run.config.sim, mj_model=run.mj_model)
+    return problems.make(run.config).native_episode(run.best["genes"], mj_model=run.mj_model)
 
 
 def _report(run: Run) -> dict:

@@ -1,17 +1,17 @@
 """The paper's co-evolution problem (experiment B): genes -> biped body, controller, start.
 
-`CoevolutionProblem` ties together the genome layout, the robot, its morphology edit, the
-walking controller and the rollout, and implements `pinojax.problems.Problem`: it evaluates a
-population in one batched MJX rollout, scores it with the episode objectives
-(`pinojax.objectives`), adds the gait and morphology columns to the history, and writes the
-best robot as genome.json, robot.xml and trajectory.npz.
+`CoevolutionProblem` ties together the genome layout, the robot, its morphology edit and the
+walking controller, on the shared robot problem (`pinojax.problems.robot.RobotProblem`: the
+batched MJX rollout, the objectives, the replays and best/'s files): a genome decodes to a
+body (one per-genome edit of the nominal model), a controller and a start, and the history
+gains the gait and morphology columns.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import json
+import copy
 import math
 from pathlib import Path
 
@@ -26,7 +26,7 @@ from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.io import mjcf
-from pinojax.problems.base import remembers_recent
+from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
 #: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics`).
@@ -120,7 +120,7 @@ def decode(genes: jax.Array, spec: biped10.Biped10Spec) -> Phenotype:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class CoevolutionProblem:
+class CoevolutionProblem(RobotProblem):
     """The biped co-evolution task: a nominal model, its layout and the rollout settings."""
 
     sim: SimConfig
@@ -128,19 +128,16 @@ class CoevolutionProblem:
     robot: Robot = BIPED10
     name = "coevolution"
     genome = LAYOUT
+    native_objectives = NATIVE_OBJECTIVES
+    varies_friction = False  # its conditions are pushes alone
 
     def __post_init__(self):
-        object.__setattr__(self, "objectives", objectives.check_names(self.objectives))
         if (self.sim.friction_scale_min, self.sim.friction_scale_max) != (1.0, 1.0):
             raise ValueError("the coevolution problem does not vary the floor friction: leave "
                              "--friction-scale-min and --friction-scale-max at 1")
-        mj_model = self.robot.compile()
-        object.__setattr__(self, "mj_model", mj_model)
-        object.__setattr__(self, "layout", Layout.from_model(self.robot, mj_model))
-        object.__setattr__(self, "index", self.robot.morphology_index(mj_model))
-        object.__setattr__(self, "model", rollout.configure(mj_model, self.sim))
-        object.__setattr__(self, "controller",
-                           cpg_walker.make(self.layout.joint_low, self.layout.joint_high))
+        self._build_robot()
+        self._derive(index=self.robot.morphology_index(self.mj_model),
+                     controller=cpg_walker.make(self.layout.joint_low, self.layout.joint_high))
 
     @property
     def pd_gains(self) -> dict:
@@ -163,36 +160,14 @@ class CoevolutionProblem:
 
     # -- what the evolution loop calls (traced) ------------------------------------------------
 
-    def sample_conditions(self, key: jax.Array, count: int) -> rollout.Push | None:
-        """`count` random pushes (leading (count,) axis) drawn as `SimConfig.push_max_m_s`
-        says, or None when pushes are off."""
-        sim, dtype = self.sim, self.model.opt.timestep.dtype
-        if not sim.push_max_m_s > 0:
-            return None
-        return rollout.random_pushes(key, count, sim, dtype)
-
-    def evaluate(self, population: jax.Array,
-                 pushes: rollout.Push | None = None) -> rollout.EpisodeMetrics:
-        """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout, each robot
-        pushed as `pushes` (P,) says (none if None).
-
-        A genome with a gene outside [0, 1] (or not finite), which the GA never makes but a
-        caller may, decodes to a body outside the layout's ranges (a negative link length):
-        it is flagged `diverged`, so it scores -inf whatever its episode did.
-        """
-        outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
-        phenotype = jax.vmap(self.decode)(population.astype(self.model.opt.timestep.dtype))
+    def population_inputs(self, population: jax.Array, pushes: rollout.Push | None = None):
+        """The episodes of a population (P, G): one body per genome (the per-genome edit of the
+        nominal model), its controller and starting state; `pushes` leave the bodies alone."""
+        phenotype = jax.vmap(self.decode)(population)
         with jax.named_scope("build_models"):
             edit = functools.partial(self.robot.edit_fields, self.model, self.index)
             models, in_axes = morphology.build_models(self.model, edit, phenotype.lengths_m)
-        metrics = rollout.simulate_population(models, in_axes, self.layout, self.sim,
-                                              self.controller, phenotype.controller,
-                                              phenotype.initial, push=pushes, **self.pd_gains)
-        return dataclasses.replace(metrics, diverged=metrics.diverged | outside)
-
-    def fitness(self, metrics: rollout.EpisodeMetrics) -> jax.Array:
-        """(P, K) scores of the episodes under `self.objectives`; diverged robots get -inf."""
-        return objectives.evaluate(self.objectives, metrics, self.sim)
+        return models, in_axes, phenotype.controller, phenotype.initial
 
     def summary(self, fitness, metrics: rollout.EpisodeMetrics, population) -> dict:
         """Episode, gait and morphology columns of one generation (of its best genome by the
@@ -217,31 +192,18 @@ class CoevolutionProblem:
             out[f"morphology/{name}_mean_m"] = jnp.mean(lengths[:, k])
         return out
 
-    def memory_bytes(self, count: int) -> int:
-        """About twice the simulation state and the edited model of each robot: XLA's buffers
-        for the generation step measured 39 KB per genome on the CPU (population 16 -> 64)
-        against 24 KB of state and model (`rollout.robot_bytes`), float32."""
-        return int(2 * count * rollout.robot_bytes(self.model))
+    # -- one genome ------------------------------------------------------------------------------
 
-    @property
-    def hypervolume_reference(self) -> tuple[float, ...]:
-        """The origin: distance, efficiency and stability are all >= 0 (0 = worst)."""
-        return (0.0,) * len(self.objectives)
+    def genome_inputs(self, genes: jax.Array):
+        """One genome's (G,) body, controller and starting state."""
+        phenotype = self.decode(genes)
+        return (self.edited_model(phenotype.lengths_m), phenotype.controller,
+                phenotype.initial)
 
-    def fingerprint(self) -> dict:
-        return {"genome": self.genome.fingerprint(), **self.robot.fingerprint(),
-                "sim": self.sim.fingerprint()}
-
-    def program_settings(self) -> dict:
-        """What shapes the traced generation step beyond the fingerprint (`program_cache`)."""
-        return {"sim": dataclasses.asdict(self.sim)}
-
-    # -- the run folder --------------------------------------------------------------------------
-
-    @functools.cached_property
-    def jit_evaluate(self):
-        """`evaluate` jitted once per problem (one compile per batch size)."""
-        return jax.jit(self.evaluate)
+    def native_episode(self, genes, **options):
+        """One genome (G,) in the C engine, float64: `replay_genome` under this problem's
+        simulation setting."""
+        return replay_genome(genes, self.sim, **options)
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
@@ -263,22 +225,6 @@ class CoevolutionProblem:
                    trivial=trivial)
         return out
 
-    @functools.cached_property
-    def jit_trajectory(self):
-        """`trajectory` jitted once per problem (full episode), recent calls remembered."""
-        return remembers_recent(jax.jit(self.trajectory))
-
-    def warm_up(self, genes) -> None:
-        """Compile the recorded episode (`jit_trajectory`) by simulating `genes` (G,) once."""
-        jax.block_until_ready(self.jit_trajectory.__wrapped__(jnp.asarray(genes)))
-
-    def trajectory(self, genes: jax.Array, steps: int | None = None):
-        """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""
-        phenotype = self.decode(genes.astype(self.model.opt.timestep.dtype))
-        return rollout.trajectory(self.edited_model(phenotype.lengths_m), self.layout, self.sim,
-                                  self.controller, phenotype.controller, phenotype.initial,
-                                  steps=steps, **self.pd_gains)
-
     def robot_xml(self, lengths) -> str:
         """MJCF of the robot with `lengths` [m], carrying every simulation setting of the run."""
         xml = self.robot.mjcf(tuple(lengths), self.robot.spec, timestep_s=self.sim.timestep_s,
@@ -286,70 +232,42 @@ class CoevolutionProblem:
                               name=f"{self.robot.name}_evolved")
         return mjcf.with_settings(xml, self.sim)
 
-    @property
-    def replays(self) -> tuple[str, ...]:
-        """The replays best/ is chosen by (`replay_fitness`): "alone", the MJX episode that
-        best/ records, and "native", the C engine's replay of best/robot.xml that `show` runs,
-        when the first objective is one the C engine's metrics can score."""
-        return ("alone", "native") if self.objectives[0] in NATIVE_OBJECTIVES else ("alone",)
+    def solution_xml(self, genes) -> str:
+        """robot.xml of one genome (G,): the robot with its lengths."""
+        return self.robot_xml(np.asarray(self.lengths(jnp.asarray(genes)), dtype=float))
 
-    def replay_fitness(self, genes, name: str = "alone") -> np.ndarray:
-        """Fitness (K,) of one genome (G,) replayed unpushed: "alone", the MJX episode that
-        `write_solution` records; "native", the C engine's episode (float64) of the robot.xml it
-        writes, ended when the robot stops, NaN for objectives it cannot score."""
-        if name == "alone":
-            _, metrics = self.jit_trajectory(jnp.asarray(genes))
-            return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), float)
-        if name != "native":
-            raise ValueError(f"unknown replay {name!r}; choose from alone, native")
-        from pinojax import show  # (show builds on this module)
-
-        lengths = np.asarray(self.lengths(jnp.asarray(genes)), dtype=float)
-        model = mujoco.MjModel.from_xml_string(self.robot_xml(lengths))
-        _, metrics = show.replay_genome(genes, self.sim, mj_model=model, until_stopped=True)
-        with jax.enable_x64(True):  # score the float64 episode in float64
-            values = objectives.evaluate(self.objectives, replay.native_episode_metrics(metrics),
-                                         self.sim)
-        scored = [n in NATIVE_OBJECTIVES for n in self.objectives]
-        return np.where(scored, np.asarray(values, float), np.nan)
-
-    def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
-        """genome.json, robot.xml and trajectory.npz of one genome in `folder`.
-
-        genome.json's `fitness` and `objectives` are the scores of the episode recorded in
-        trajectory.npz (unpushed), the one `show` replays; `evolution_fitness` is `fitness`
-        (K,) as given: the score in the evaluation that made the genome the best (under that
-        generation's push, if pushes are on, and rounded in its batch).
-        """
-        genes = np.asarray(genes)
-        record, metrics = self.jit_trajectory(jnp.asarray(genes))
-        record = {k: np.asarray(v) for k, v in record.items()}
+    def episode_record(self, metrics) -> dict:
+        """genome.json's `episode`: every episode metric, the distances and speed [m, m/s],
+        whether it walks and its fitness under the first objective."""
         episode = {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(metrics).items()}
         episode["distance_m"] = float(np.asarray(metrics.distance_m))
         episode["forward_m"] = float(np.asarray(metrics.forward_m))
         episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
         episode["walks"] = bool(gait.walks(metrics, self.sim))
-        episode_fitness = np.asarray(objectives.evaluate(self.objectives, metrics, self.sim))
-        episode["fitness"] = float(episode_fitness[0])
-        fitness = np.asarray(fitness, dtype=float)
+        episode["fitness"] = float(np.asarray(
+            objectives.evaluate(self.objectives, metrics, self.sim))[0])
+        return episode
 
+    def solution_fields(self, genes) -> dict:
+        """genome.json's `lengths_m`: the body's link lengths [m]."""
         lengths = np.asarray(self.lengths(jnp.asarray(genes)), dtype=float)
-        best = {
-            "fitness": float(episode_fitness[0]),
-            "objective": self.objectives[0],
-            "objectives": dict(zip(self.objectives, episode_fitness.tolist())),
-            "evolution_fitness": dict(zip(self.objectives, fitness.tolist())),
-            "seed": seed,
-            "genes": genes.tolist(),
-            "decoded": self.genome.to_dict(genes),
-            "lengths_m": dict(zip(self.robot.length_names, lengths.tolist())),
-            "episode": episode,
-        }
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "genome.json").write_text(json.dumps(best, indent=2))
-        (folder / "robot.xml").write_text(self.robot_xml(lengths))
-        np.savez_compressed(folder / "trajectory.npz", **record)
-        return best
+        return {"lengths_m": dict(zip(self.robot.length_names, lengths.tolist()))}
+
+    def summary_lines(self, best: dict) -> list[str]:
+        """What the command line prints of best/genome.json at the end of a run: its score,
+        body, how far it walked, and whether it walks."""
+        body = "".join(f"{k} {v:.4f} m, " for k, v in best.get("lengths_m", {}).items())
+        ep = best["episode"]
+        alive = ep.get("time_alive_s", ep.get("time_walked_s"))
+        lines = [f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); "
+                 f"{body}walked {ep['distance_m']:.3f} m in {alive:.2f} s"
+                 f"{' then fell' if ep['fell'] else ''}"]
+        if "walks" in ep:
+            lines.append(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: "
+                         f"{ep['steps']} alternating steps, mean forward speed "
+                         f"{ep['speed_m_s']:.3f} m/s, upper body tilted "
+                         f"{ep['tilt_max_deg']:.1f} deg at most")
+        return lines
 
     def figures(self, out_dir: Path, history: list[dict]) -> None:
         """figures/morphology.png: the best and mean link lengths per generation (seed 0)."""
@@ -366,8 +284,9 @@ class CoevolutionProblem:
                               "morphology.png", mean_lengths=mean)
 
     def show(self, run_dir: Path, *, video: bool = True, log=print) -> dict:
-        """Video, filmstrip, joint plot and C-engine replay of the best robot (`pinojax.show`)."""
-        from pinojax import show
+        """Video, filmstrip, joint plot and C-engine replay of the best robot
+        (`pinojax.problems.coevolution.show`)."""
+        from pinojax.problems.coevolution import show
 
         return show.show(run_dir, video=video, log=log)
 
@@ -381,3 +300,61 @@ def problem_for(sim: SimConfig, objectives: tuple[str, ...] = ("walk",)) -> Coev
 def make(config) -> CoevolutionProblem:
     """The problem of a `RunConfig` (its simulation setting and objectives)."""
     return problem_for(config.sim, tuple(config.objectives))
+
+
+def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
+                  steps: int | None = None, until_stopped: bool = False,
+                  tolerance: float | None = None):
+    """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
+
+    The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
+    the genome's lengths. The controller and PD gains are the co-evolution problem's, so this
+    is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
+    `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
+    See `pinojax.replay.native_episode` for the record and the metrics.
+    """
+    key = _replay_key(genes, sim, mj_model, steps, tolerance)
+    full = sim.control_steps if steps is None else steps
+    for stopped in ((until_stopped,) if until_stopped else (False, True)):
+        hit = _RECENT_REPLAYS.get((key, stopped))
+        # An episode ended "until stopped" that never stopped is the full episode.
+        if hit is not None and (stopped == until_stopped or len(hit[0]["time_s"]) == full):
+            return copy.deepcopy(hit)
+    problem = problem_for(sim)  # built outside the x64 context: shared, cached
+    with jax.enable_x64(True):
+        phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
+        if mj_model is None:
+            mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
+        elif tolerance is not None:
+            mj_model = copy.deepcopy(mj_model)  # leave the caller's model as it was
+        if tolerance is not None:
+            mj_model.opt.tolerance = tolerance
+        layout = Layout.from_model(problem.robot, mj_model)
+        result = replay.native_episode(
+            mj_model, layout, sim, problem.controller, phenotype.controller,
+            np.asarray(phenotype.initial.joint_angles_rad),
+            np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
+            until_stopped=until_stopped, **problem.pd_gains)
+    if key is not None:
+        _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
+        while len(_RECENT_REPLAYS) > 4:
+            del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]
+    return result
+
+
+#: The last few C-engine episodes (`replay_genome`), by genome, model, settings and length:
+#: choosing best/ replays the chosen robot, and `show` then replays it again for its report.
+_RECENT_REPLAYS: dict = {}
+
+
+def _replay_key(genes, sim, mj_model, steps, tolerance):
+    """What determines a C-engine episode: the genes, the settings, the model's compiled
+    bytes (None: the robot compiled from the genes), the steps and the solver tolerance."""
+    model = b"" if mj_model is None else _model_bytes(mj_model)
+    return (np.asarray(genes, np.float64).tobytes(), sim, model, steps, tolerance)
+
+
+def _model_bytes(mj_model: mujoco.MjModel) -> bytes:
+    buffer = np.zeros(mujoco.mj_sizeModel(mj_model), np.uint8)
+    mujoco.mj_saveModel(mj_model, None, buffer)
+    return buffer.tobytes()

@@ -1,0 +1,245 @@
+"""What every problem that evolves an MJX robot shares: the episode, its scores, the run folder.
+
+A robot problem decodes a genome into what one episode needs (a model, the controller's
+parameters, the starting state), and `RobotProblem` does the rest once: the batched MJX rollout
+of a population under its random conditions, the fitness, the recorded episode of one genome
+and its replay in the C engine, best/'s files, and the lines the command line prints. A
+subclass is a frozen dataclass with `sim`, `objectives` and `robot` fields that calls
+`_build_robot()` in `__post_init__` and gives:
+
+    controller                 the `pinojax.control` controller (built in `__post_init__`)
+    pd_gains                   dict(kp=..., kd=..., torque_limit=...) of the servos
+    population_inputs(population, conditions) -> (models, in_axes, params, initial)
+    genome_inputs(genes) -> (model, params, initial)          one genome, unpushed
+    episode_record(metrics) -> dict    genome.json's `episode`
+    solution_fields(genes) -> dict     what else genome.json says of the genome
+    solution_xml(genes) -> str         robot.xml, carrying the run's simulation settings
+    native_episode(genes, *, mj_model, until_stopped, ...)  the C engine's episode
+    summary, describe, figures, show    (see `pinojax.problems.base.Problem`)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from pinojax import objectives, rollout
+from pinojax import replay as native
+from pinojax.config import SimConfig
+from pinojax.problems.base import remembers_recent
+from pinojax.robots import Layout, Robot
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+    """The conditions of N episodes (a leading (N,) axis): a push and a floor friction."""
+
+    push: rollout.Push            # (N,) pushes
+    friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
+
+
+def scaled_friction(model, scale):
+    """Models (N,) whose geoms' sliding friction is scaled by `scale` (N,), and their in_axes."""
+    friction = model.geom_friction[None] * jnp.stack(
+        [scale, jnp.ones_like(scale), jnp.ones_like(scale)], axis=-1)[:, None, :]
+    in_axes = jax.tree_util.tree_map(lambda _: None, model).tree_replace({"geom_friction": 0})
+    return model.tree_replace({"geom_friction": friction}), in_axes
+
+
+class RobotProblem:
+    """The members of `pinojax.problems.base.Problem` that every MJX robot problem shares."""
+
+    sim: SimConfig
+    objectives: tuple[str, ...]
+    robot: Robot
+
+    native_objectives: tuple[str, ...] = tuple(objectives.REGISTRY)
+    """The objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics`)."""
+    varies_friction: bool = True
+    """Whether the conditions of an evaluation may scale the floor's friction
+    (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""
+
+    def _derive(self, **values) -> None:
+        """Set attributes derived from the fields (the dataclass is frozen)."""
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+
+    def _build_robot(self) -> None:
+        """Check the objective names; compile the robot into `mj_model`, its `layout` and the
+        MJX `model` configured for `sim`."""
+        self._derive(objectives=objectives.check_names(self.objectives))
+        mj_model = self.robot.compile()
+        self._derive(mj_model=mj_model, layout=Layout.from_model(self.robot, mj_model),
+                     model=rollout.configure(mj_model, self.sim))
+
+    @property
+    def dtype(self):
+        """The simulation's float type (the MJX model's)."""
+        return self.model.opt.timestep.dtype
+
+    # -- what the evolution loop calls (traced) ------------------------------------------------
+
+    def sample_conditions(self, key: jax.Array, count: int):
+        """`count` random conditions (leading (count,) axis): pushes as `SimConfig.push_max_m_s`
+        says and, where the problem `varies_friction`, floor frictions scaled uniformly between
+        `friction_scale_min` and `_max` (a `Perturbation`); None when nothing varies."""
+        sim, dtype = self.sim, self.dtype
+        pushed = sim.push_max_m_s > 0
+        if not self.varies_friction:
+            return rollout.random_pushes(key, count, sim, dtype) if pushed else None
+        low, high = sim.friction_scale_min, sim.friction_scale_max
+        if not pushed and low == high == 1.0:
+            return None
+        key_push, key_friction = jax.random.split(key)
+        push = (rollout.random_pushes(key_push, count, sim, dtype) if pushed
+                else jax.vmap(lambda _: rollout.no_push(dtype))(jnp.arange(count)))
+        return Perturbation(push=push, friction_scale=jax.random.uniform(
+            key_friction, (count,), dtype, low, high))
+
+    def evaluate(self, population: jax.Array, conditions=None) -> rollout.EpisodeMetrics:
+        """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout, each robot
+        under its conditions (P,) if given (`sample_conditions`).
+
+        A genome with a gene outside [0, 1] (or not finite), which the GA never makes but a
+        caller may, decodes to something outside the layout's ranges (a negative link length,
+        say): it is flagged `diverged`, so it scores -inf whatever its episode did.
+        """
+        outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
+        models, in_axes, params, initial = self.population_inputs(
+            population.astype(self.dtype), conditions)
+        push = conditions.push if isinstance(conditions, Perturbation) else conditions
+        metrics = rollout.simulate_population(models, in_axes, self.layout, self.sim,
+                                              self.controller, params, initial, push=push,
+                                              **self.pd_gains)
+        return dataclasses.replace(metrics, diverged=metrics.diverged | outside)
+
+    def fitness(self, metrics: rollout.EpisodeMetrics) -> jax.Array:
+        """(P, K) scores of the episodes under `self.objectives`; diverged robots get -inf."""
+        return objectives.evaluate(self.objectives, metrics, self.sim)
+
+    def memory_bytes(self, count: int) -> int:
+        """About twice the simulation state and the model of each robot: XLA's buffers for the
+        biped's generation step measured 39 KB per genome on the CPU (population 16 -> 64)
+        against 24 KB of state and model (`rollout.robot_bytes`), float32."""
+        return int(2 * count * rollout.robot_bytes(self.model))
+
+    @property
+    def hypervolume_reference(self) -> tuple[float, ...]:
+        """The origin: the robots' objectives are all >= 0 for a robot worth counting."""
+        return (0.0,) * len(self.objectives)
+
+    def fingerprint(self) -> dict:
+        return {"genome": self.genome.fingerprint(), **self.robot.fingerprint(),
+                "sim": self.sim.fingerprint(), **self.controller_fingerprint()}
+
+    def controller_fingerprint(self) -> dict:
+        """Settings of the controller beyond the genome that a checkpoint must share."""
+        return {}
+
+    def program_settings(self) -> dict:
+        """What shapes the traced generation step beyond the fingerprint (`program_cache`)."""
+        return {"sim": dataclasses.asdict(self.sim)}
+
+    # -- one genome: its recorded episode and its replays ----------------------------------------
+
+    @functools.cached_property
+    def jit_evaluate(self):
+        """`evaluate` jitted once per problem (one compile per batch size)."""
+        return jax.jit(self.evaluate)
+
+    @functools.cached_property
+    def jit_trajectory(self):
+        """`trajectory` jitted once per problem (full episode), recent calls remembered."""
+        return remembers_recent(jax.jit(self.trajectory))
+
+    def warm_up(self, genes) -> None:
+        """Compile the recorded episode (`jit_trajectory`) by simulating `genes` (G,) once."""
+        jax.block_until_ready(self.jit_trajectory.__wrapped__(jnp.asarray(genes)))
+
+    def trajectory(self, genes: jax.Array, steps: int | None = None):
+        """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""
+        model, params, initial = self.genome_inputs(genes.astype(self.dtype))
+        return rollout.trajectory(model, self.layout, self.sim, self.controller, params,
+                                  initial, steps=steps, **self.pd_gains)
+
+    @property
+    def replays(self) -> tuple[str, ...]:
+        """The replays best/ is chosen by (`replay_fitness`): "alone", the MJX episode that
+        best/ records, and "native", the C engine's replay of best/robot.xml that `show` runs,
+        when the first objective is one the C engine's metrics can score."""
+        return (("alone", "native") if self.objectives[0] in self.native_objectives
+                else ("alone",))
+
+    def native_model(self, genes) -> mujoco.MjModel:
+        """The C engine's model of one genome (G,): its robot.xml, compiled."""
+        return mujoco.MjModel.from_xml_string(self.solution_xml(genes))
+
+    def replay_fitness(self, genes, name: str = "alone") -> np.ndarray:
+        """Fitness (K,) of one genome (G,) replayed unpushed: "alone", the MJX episode that
+        `write_solution` records; "native", the C engine's episode (float64) of the robot.xml
+        it writes, ended when the robot stops, NaN for objectives it cannot score."""
+        if name == "alone":
+            _, metrics = self.jit_trajectory(jnp.asarray(genes))
+            return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), float)
+        if name != "native":
+            raise ValueError(f"unknown replay {name!r}; choose from alone, native")
+        _, metrics = self.native_episode(genes, mj_model=self.native_model(genes),
+                                         until_stopped=True)
+        with jax.enable_x64(True):  # score the float64 episode in float64
+            values = objectives.evaluate(self.objectives, native.native_episode_metrics(metrics),
+                                         self.sim)
+        scored = [n in self.native_objectives for n in self.objectives]
+        return np.where(scored, np.asarray(values, float), np.nan)
+
+    # -- the run folder --------------------------------------------------------------------------
+
+    def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
+        """genome.json, robot.xml and trajectory.npz of one genome in `folder`.
+
+        genome.json's `fitness` and `objectives` are the scores of the episode recorded in
+        trajectory.npz (unpushed), the one `show` replays; `evolution_fitness` is `fitness`
+        (K,) as given: the score in the evaluation that made the genome the best (under that
+        generation's conditions, and rounded in its batch); `episode` is `episode_record`'s.
+        """
+        genes = np.asarray(genes)
+        record, metrics = self.jit_trajectory(jnp.asarray(genes))
+        record = {k: np.asarray(v) for k, v in record.items()}
+        episode = self.episode_record(metrics)
+        episode_fitness = np.asarray(objectives.evaluate(self.objectives, metrics, self.sim))
+        best = {
+            "fitness": float(episode_fitness[0]),
+            "objective": self.objectives[0],
+            "objectives": dict(zip(self.objectives, episode_fitness.tolist())),
+            "evolution_fitness": dict(zip(self.objectives,
+                                          np.asarray(fitness, float).tolist())),
+            "seed": seed,
+            "genes": genes.tolist(),
+            "decoded": self.genome.to_dict(genes),
+            **self.solution_fields(genes),
+            "episode": episode,
+        }
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "genome.json").write_text(json.dumps(best, indent=2))
+        (folder / "robot.xml").write_text(self.solution_xml(genes))
+        np.savez_compressed(folder / "trajectory.npz", **record)
+        return best
+
+    def front_summary(self, rows: list[dict]) -> str:
+        """What the command line and the front's figure add to their line on a multi-objective
+        run's final front (pareto.csv's `rows`, as read or as written): how many walk."""
+        if not rows or "walks" not in rows[0]:
+            return ""
+        return f", {sum(str(row['walks']) == 'True' for row in rows)} of them walk"
+
+    front_kept = "walks"
+    """pareto.csv's boolean column whose members `write_front` also writes to front/."""
+    front_label = "gait"
+    """pareto.csv's column that labels the points of the front's figure."""

@@ -1,0 +1,162 @@
+"""The shape of the package: no import cycles, no biped words in the generic modules, and a new
+task that is a new package plus one registry line."""
+
+import json
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from pinojax import cli, problems
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+import import_cycles  # noqa: E402
+
+
+def test_pinojax_has_no_import_cycle(capsys):
+    assert import_cycles.main([str(ROOT / "pinojax")]) == 0
+    assert "0 cycle(s)" in capsys.readouterr().out
+
+
+def test_the_cycle_check_finds_a_deferred_import_cycle(tmp_path, capsys):
+    package = tmp_path / "loop"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "a.py").write_text("from loop import b\n")
+    (package / "b.py").write_text("def f():\n    from loop.a import g\n")
+    (package / "c.py").write_text("import loop.a\n")  # imports a, no cycle
+    assert import_cycles.main([str(package)]) == 1
+    assert "cycle: loop.a <-> loop.b" in capsys.readouterr().out
+
+
+#: Words of the biped's body and gait that only its task may use.
+BIPED_WORDS = ("upper_body", "thigh", "shank", "lengths_m", "biped10", "walks")
+GENERIC = ("cli.py", "config.py", "runner.py", "evolve.py", "io")
+
+
+def test_the_generic_modules_name_no_biped_quantity():
+    files = [p for name in GENERIC for p in sorted((ROOT / "pinojax").glob(name))]
+    files = [f for p in files for f in ([p] if p.is_file() else sorted(p.rglob("*.py")))]
+    assert len(files) >= 8
+    found = [f"{f.relative_to(ROOT)}:{i + 1}: {word}"
+             for f in files for i, line in enumerate(f.read_text().splitlines())
+             for word in BIPED_WORDS if re.search(rf"\b{word}\b", line)]
+    assert found == []
+
+
+TASK = '''
+"""A task of its own: minimize the squared distance of three genes to 0.25."""
+import dataclasses
+import json
+
+import jax.numpy as jnp
+import numpy as np
+
+from pinojax.config import GAConfig, RunConfig
+from pinojax.genome import GenomeLayout, Segment
+
+
+class Quadratic:
+    name = "demo_quadratic"
+    genome = GenomeLayout((Segment("x", 3, 0.0, 1.0, "-", "the point"),))
+    objectives = ("closeness",)
+    hypervolume_reference = (-3.0,)
+
+    def sample_conditions(self, key, count):
+        return None
+
+    def evaluate(self, population, conditions=None):
+        return jnp.sum((population - 0.25) ** 2, axis=-1)
+
+    def fitness(self, metrics):
+        return -metrics[:, None]
+
+    def summary(self, fitness, metrics, population):
+        return {"demo/closest": jnp.min(metrics)}
+
+    def memory_bytes(self, count):
+        return 64 * count
+
+    def fingerprint(self):
+        return {"genome": self.genome.fingerprint()}
+
+    def describe(self, genes):
+        return {}
+
+    def write_solution(self, folder, genes, fitness, *, seed):
+        folder.mkdir(parents=True, exist_ok=True)
+        best = {"fitness": float(np.asarray(fitness)[0]), "objective": "closeness",
+                "seed": seed, "genes": np.asarray(genes).tolist()}
+        (folder / "genome.json").write_text(json.dumps(best))
+        return best
+
+    def summary_lines(self, best):
+        return [f"closest point {best['genes']}"]
+
+    def figures(self, out_dir, history):
+        pass
+
+    def show(self, run_dir, *, video=True, log=print):
+        return {}
+
+
+def make(config):
+    return Quadratic()
+
+
+def presets(name):
+    base = RunConfig(problem=name, objectives=("closeness",), generations=4,
+                     ga=GAConfig(population_size=8, selection="tournament"), preset="default")
+    return {"default": base, "quick": dataclasses.replace(base, generations=3, preset="quick")}
+'''
+
+
+def test_a_new_task_is_a_package_and_one_registry_line(tmp_path, monkeypatch, capsys):
+    package = tmp_path / "demo_task"
+    package.mkdir()
+    (package / "__init__.py").write_text(textwrap.dedent(TASK))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    problems.register("demo_quadratic", "demo_task:make", presets="demo_task:presets")
+    try:
+        out = tmp_path / "run"
+        assert cli.coevolve_main(["--problem", "demo_quadratic", "--preset", "quick",
+                                  "--out", str(out), "--no-progress", "--no-render"]) == 0
+        config = json.loads((out / "config.json").read_text())["config"]
+        assert config["problem"] == "demo_quadratic"
+        assert config["generations"] == 3 and config["ga"]["population_size"] == 8
+        history = (out / "history.csv").read_text().splitlines()
+        assert "demo/closest" in history[0] and len(history) == 1 + 3
+        best = json.loads((out / "best" / "genome.json").read_text())
+        assert len(best["genes"]) == 3 and best["fitness"] <= 0
+        assert "closest point" in capsys.readouterr().out
+    finally:
+        problems._REGISTRY.pop("demo_quadratic", None)
+        problems._PRESETS.pop("demo_quadratic", None)
+
+
+def test_progress_in_a_log_is_lines_not_frames():
+    from pinojax.runner import ProgressLines
+
+    lines = []
+    bar = ProgressLines(0, 25, lines.append)
+    for _ in range(25):
+        bar.set_postfix_str("best 1.000")
+        bar.update(1)
+    assert lines[0] == "generation 2/25: best 1.000"
+    assert lines[-1] == "generation 25/25: best 1.000" and len(lines) == 13
+    assert not any("\r" in line for line in lines)
+
+
+@pytest.mark.parametrize("name", ["coevolution", "pino_controller"])
+def test_the_robot_tasks_share_one_base(name):
+    from pinojax.config import RunConfig
+    from pinojax.problems.robot import RobotProblem
+
+    preset = (problems.presets(name) or {"default": RunConfig()})["default"]
+    problem = problems.make(preset)
+    assert isinstance(problem, RobotProblem)
+    assert problem.replays[0] == "alone"
+    assert problem.hypervolume_reference == (0.0,) * len(problem.objectives)
