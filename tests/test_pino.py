@@ -176,6 +176,7 @@ def _lowest_foot_m(problem, qpos):
     return data.geom_xpos[spheres, 2] - problem.mj_model.geom_size[spheres, 0]
 
 
+@pytest.mark.slow  # compiles the humanoid's episode
 def test_eq2_terms_on_trajectories_known_by_hand(problem, flight):
     """The rollout's eq. 2 accumulators on four constructed flights of the humanoid (0.5 s of
     1 ms steps):
