@@ -269,8 +269,12 @@ def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
 
 
 def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = True,
-        render: bool = False, log=print) -> Path:
+        render: bool = False, log=print, progress_fn=None) -> Path:
     """Run (or resume) the evolution described by `config` in `out_dir`; returns the folder.
+
+    `log` takes the run's lines; `progress_fn(generation, rows)`, if given, is called after
+    each generation with the number of generations done and that generation's history rows
+    (one dict a seed, the columns of history.csv), e.g. to plot a run as it goes.
 
     Every setting is checked before anything is written, and the folder is locked
     (`pinojax.io.lock`) before the first write: a second process writing it is refused. A new
@@ -296,7 +300,7 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
         checkpointer, start, state, history = opened
         return _evolve(config, problem, out_dir, checkpointer, start, state, history,
                        progress=progress and primary, render=render and primary,
-                       primary=primary, log=log)
+                       primary=primary, log=log, progress_fn=progress_fn)
     finally:
         lock.release()
 
@@ -366,7 +370,7 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
 
 
 def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, history, *,
-            progress: bool, render: bool, primary: bool, log) -> Path:
+            progress: bool, render: bool, primary: bool, log, progress_fn=None) -> Path:
     """The generations from `start` to `config.generations`, then the results phase."""
     warm_up = _warm_up(problem, state) if jax.process_count() == 1 else None
     compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices)
@@ -393,6 +397,8 @@ def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, his
             if generation % config.checkpoint_every == 0 or generation == config.generations:
                 checkpointer.save(generation, state)
             _update_bar(bar, rows, wall)
+            if progress_fn is not None and primary:
+                progress_fn(generation, rows)
         stopped = (RunStopped(out_dir, generation, stop.signal_number)
                    if generation < config.generations else None)
         if stopped is not None:

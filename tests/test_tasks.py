@@ -1,6 +1,7 @@
 """The shape of the package: no import cycles, no biped words in the generic modules, and a new
 task that is a new package plus one registry line."""
 
+import csv
 import json
 import re
 import sys
@@ -114,27 +115,46 @@ def presets(name):
 '''
 
 
-def test_a_new_task_is_a_package_and_one_registry_line(tmp_path, monkeypatch, capsys):
+@pytest.fixture
+def demo_task(tmp_path, monkeypatch):
+    """The task package above, on the path and registered as demo_quadratic."""
     package = tmp_path / "demo_task"
     package.mkdir()
     (package / "__init__.py").write_text(textwrap.dedent(TASK))
     monkeypatch.syspath_prepend(str(tmp_path))
     problems.register("demo_quadratic", "demo_task:make", presets="demo_task:presets")
-    try:
-        out = tmp_path / "run"
-        assert cli.coevolve_main(["--problem", "demo_quadratic", "--preset", "quick",
-                                  "--out", str(out), "--no-progress", "--no-render"]) == 0
-        config = json.loads((out / "config.json").read_text())["config"]
-        assert config["problem"] == "demo_quadratic"
-        assert config["generations"] == 3 and config["ga"]["population_size"] == 8
-        history = (out / "history.csv").read_text().splitlines()
-        assert "demo/closest" in history[0] and len(history) == 1 + 3
-        best = json.loads((out / "best" / "genome.json").read_text())
-        assert len(best["genes"]) == 3 and best["fitness"] <= 0
-        assert "closest point" in capsys.readouterr().out
-    finally:
-        problems._REGISTRY.pop("demo_quadratic", None)
-        problems._PRESETS.pop("demo_quadratic", None)
+    yield "demo_quadratic"
+    problems._REGISTRY.pop("demo_quadratic", None)
+    problems._PRESETS.pop("demo_quadratic", None)
+
+
+def test_a_new_task_is_a_package_and_one_registry_line(demo_task, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.coevolve_main(["--problem", "demo_quadratic", "--preset", "quick",
+                              "--out", str(out), "--no-progress", "--no-render"]) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["problem"] == "demo_quadratic"
+    assert config["generations"] == 3 and config["ga"]["population_size"] == 8
+    history = (out / "history.csv").read_text().splitlines()
+    assert "demo/closest" in history[0] and len(history) == 1 + 3
+    best = json.loads((out / "best" / "genome.json").read_text())
+    assert len(best["genes"]) == 3 and best["fitness"] <= 0
+    assert "closest point" in capsys.readouterr().out
+
+
+def test_the_loop_reports_progress_through_a_callback(demo_task, tmp_path):
+    from pinojax import runner
+
+    config = problems.presets(demo_task)["quick"]
+    seen = []
+    runner.run(config, tmp_path / "run", progress=False,
+               progress_fn=lambda generation, rows: seen.append((generation, rows)),
+               log=lambda *args: None)
+    assert [generation for generation, _ in seen] == [1, 2, 3]
+    assert all(len(rows) == 1 and "demo/closest" in rows[0] for _, rows in seen)
+    with open(tmp_path / "run" / "history.csv", newline="") as f:  # the rows it was given
+        written = [float(row["demo/closest"]) for row in csv.DictReader(f)]
+    assert written == pytest.approx([rows[0]["demo/closest"] for _, rows in seen])
 
 
 def test_progress_in_a_log_is_lines_not_frames():
