@@ -113,6 +113,12 @@ class SimConfig:
     varies it; the co-evolution problem does not (it refuses another range)."""
     friction_scale_max: float = 1.0
     """The largest factor on the floor friction during evolution (see friction_scale_min)."""
+    episodes_per_genome: int = 1
+    """During evolution each genome is simulated this many times a generation, under as many
+    draws of the conditions above (a push, a floor friction), the same draws for every genome
+    of the generation (common random numbers), and scored by its mean fitness over them.
+    1: one episode, under a draw of its own. The history's episode columns describe the first
+    episode of the set."""
     walk_pace_m_s: float = 0.1
     """The walk objective credits forward distance up to this mean speed over the episode
     [m/s]: a faster gait scores no more, so lasting the episode is what pays. pino_walk
@@ -185,7 +191,8 @@ class SimConfig:
 
 
 #: SimConfig fields added after run folders had been saved without them.
-_ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max")
+_ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
+                "episodes_per_genome")
 _SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
 
 SIM_RANGES = {
@@ -200,7 +207,7 @@ SIM_RANGES = {
     "push_max_m_s": (0.0, 10.0), "push_earliest_fraction": (0.0, 1.0),
     "push_latest_fraction": (0.0, 1.0), "walk_pace_m_s": (1e-6, 100.0),
     "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
-    "friction_scale_max": (0.01, 100.0),
+    "friction_scale_max": (0.01, 100.0), "episodes_per_genome": (1, 10**4),
 }
 """The closed range every numeric SimConfig field must lie in (finite, physically sane, and
 countable by the rollout's int32 counters)."""

@@ -272,3 +272,50 @@ def test_an_exported_trajectory_keeps_every_tenth_step_and_the_last(tmp_path):
     np.testing.assert_allclose(thinned["time_s"], np.array(rows) * 1e-3 + 1e-3)
     np.testing.assert_array_equal(thinned["alive"], [True, True, True, False])
     assert thinned["episode_s"] == np.float32(0.025)  # not a per-step array: kept
+
+
+@pytest.mark.parametrize("problem_name", ["coevolution", "pino_controller"])
+def test_several_episodes_a_genome_share_their_draws_across_the_generation(problem_name):
+    """With episodes_per_genome K, one evaluation draws K conditions and every genome meets
+    all K (common random numbers); with 1, each genome has a draw of its own, as before."""
+    import jax
+
+    preset = (problems.presets(problem_name) or {"default": RunConfig()})["default"]
+    sim = dataclasses.replace(preset.sim, push_max_m_s=0.1, episodes_per_genome=3)
+    problem = problems.make(dataclasses.replace(preset, sim=sim))
+    conditions = problem.sample_conditions(jax.random.key(0), 5)
+    push = getattr(conditions, "push", conditions)
+    assert push.time_s.shape == (5, 3) and push.velocity_m_s.shape == (5, 3, 2)
+    assert np.all(np.asarray(push.time_s) == np.asarray(push.time_s)[0])  # every genome
+    assert len(np.unique(np.asarray(push.time_s)[0])) == 3  # three different draws
+    single = problems.make(dataclasses.replace(preset, sim=dataclasses.replace(
+        sim, episodes_per_genome=1))).sample_conditions(jax.random.key(0), 5)
+    times = np.asarray(getattr(single, "push", single).time_s)
+    assert times.shape == (5,) and len(np.unique(times)) == 5
+    assert problem.memory_bytes(10) == 3 * problems.make(dataclasses.replace(
+        preset, sim=dataclasses.replace(sim, episodes_per_genome=1))).memory_bytes(10)
+
+
+@pytest.mark.slow  # compiles two short biped rollouts
+def test_the_fitness_of_several_episodes_is_the_mean_of_each_alone():
+    import jax
+    import jax.numpy as jnp
+
+    sim = SimConfig(timestep_s=0.002, episode_s=0.2, push_max_m_s=0.3,
+                    push_earliest_fraction=0.1, push_latest_fraction=0.3, episodes_per_genome=2)
+    config = RunConfig(sim=sim, objectives=("distance",))
+    problem = problems.make(config)
+    population = jax.random.uniform(jax.random.key(1), (3, problem.genome.size))
+    conditions = problem.sample_conditions(jax.random.key(2), 3)  # (3, 2)
+    metrics = problem.jit_evaluate(population, conditions)
+    assert metrics.distance_m.shape == (3, 2)
+    fitness = np.asarray(problem.fitness(metrics))
+    alone = problems.make(dataclasses.replace(
+        config, sim=dataclasses.replace(sim, episodes_per_genome=1)))
+    each = [np.asarray(alone.fitness(alone.jit_evaluate(
+        population, jax.tree_util.tree_map(lambda x, k=k: x[:, k], conditions))))
+        for k in range(2)]
+    assert not np.allclose(each[0], each[1])  # the two pushes differ
+    np.testing.assert_allclose(fitness, (each[0] + each[1]) / 2, rtol=1e-6, atol=1e-9)
+    assert jnp.asarray(problem.summary(problem.fitness(metrics), metrics, population)[
+        "episode/distance_best_m"]).shape == ()

@@ -88,9 +88,20 @@ class RobotProblem:
     # -- what the evolution loop calls (traced) ------------------------------------------------
 
     def sample_conditions(self, key: jax.Array, count: int):
-        """`count` random conditions (leading (count,) axis): pushes as `SimConfig.push_max_m_s`
+        """Random conditions of `count` genomes' evaluation: pushes as `SimConfig.push_max_m_s`
         says and, where the problem `varies_friction`, floor frictions scaled uniformly between
-        `friction_scale_min` and `_max` (a `Perturbation`); None when nothing varies."""
+        `friction_scale_min` and `_max` (a `Perturbation`); None when nothing varies. A
+        leading (count,) axis, one draw a genome; with `SimConfig.episodes_per_genome` K > 1,
+        (count, K): the same K draws for every genome."""
+        episodes = self.sim.episodes_per_genome
+        if episodes == 1:
+            return self._draw_conditions(key, count)
+        drawn = self._draw_conditions(key, episodes)
+        return None if drawn is None else jax.tree_util.tree_map(
+            lambda x: jnp.broadcast_to(x[None], (count, *x.shape)), drawn)
+
+    def _draw_conditions(self, key: jax.Array, count: int):
+        """`count` independent draws of the conditions (leading (count,) axis), or None."""
         sim, dtype = self.sim, self.dtype
         pushed = sim.push_max_m_s > 0
         if not self.varies_friction:
@@ -105,13 +116,20 @@ class RobotProblem:
             key_friction, (count,), dtype, low, high))
 
     def evaluate(self, population: jax.Array, conditions=None) -> rollout.EpisodeMetrics:
-        """Episode metrics (P, ...) of a population (P, G): one batched MJX rollout, each robot
-        under its conditions (P,) if given (`sample_conditions`).
+        """Episode metrics of a population (P, G): one batched MJX rollout, each robot under
+        its conditions (P,) if given (`sample_conditions`): metrics (P, ...); under conditions
+        (P, K), K episodes a genome in the same batch: metrics (P, K, ...).
 
         A genome with a gene outside [0, 1] (or not finite), which the GA never makes but a
         caller may, decodes to something outside the layout's ranges (a negative link length,
         say): it is flagged `diverged`, so it scores -inf whatever its episode did.
         """
+        size = population.shape[0]
+        episodes = _episodes_per_genome(conditions)
+        if episodes > 1:  # genome-major: the K episodes of a genome side by side
+            population = jnp.repeat(population, episodes, axis=0)
+            conditions = jax.tree_util.tree_map(
+                lambda x: x.reshape(size * episodes, *x.shape[2:]), conditions)
         outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
         models, in_axes, params, initial = self.population_inputs(
             population.astype(self.dtype), conditions)
@@ -119,17 +137,32 @@ class RobotProblem:
         metrics = rollout.simulate_population(models, in_axes, self.layout, self.sim,
                                               self.controller, params, initial, push=push,
                                               **self.pd_gains)
-        return dataclasses.replace(metrics, diverged=metrics.diverged | outside)
+        metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)
+        if episodes > 1:
+            metrics = jax.tree_util.tree_map(
+                lambda x: x.reshape(size, episodes, *x.shape[1:]), metrics)
+        return metrics
+
+    @staticmethod
+    def first_episodes(metrics: rollout.EpisodeMetrics) -> rollout.EpisodeMetrics:
+        """Metrics (P, ...) of each genome's first episode, of metrics (P, ...) or (P, K, ...)."""
+        if metrics.time_alive_s.ndim == 1:
+            return metrics
+        return jax.tree_util.tree_map(lambda x: x[:, 0], metrics)
 
     def fitness(self, metrics: rollout.EpisodeMetrics) -> jax.Array:
-        """(P, K) scores of the episodes under `self.objectives`; diverged robots get -inf."""
-        return objectives.evaluate(self.objectives, metrics, self.sim)
+        """(P, n) scores under the n `self.objectives`; a diverged episode gets -inf. Of metrics
+        (P, K, ...), the mean over each genome's K episodes (-inf if any diverged)."""
+        values = objectives.evaluate(self.objectives, metrics, self.sim)
+        return values if metrics.time_alive_s.ndim == 1 else jnp.mean(values, axis=1)
 
     def memory_bytes(self, count: int) -> int:
         """About twice the simulation state and the model of each robot: XLA's buffers for the
         biped's generation step measured 39 KB per genome on the CPU (population 16 -> 64)
-        against 24 KB of state and model (`rollout.robot_bytes`), float32."""
-        return int(2 * count * rollout.robot_bytes(self.model))
+        against 24 KB of state and model (`rollout.robot_bytes`), float32; times the
+        episodes a genome."""
+        robots = count * self.sim.episodes_per_genome
+        return int(2 * robots * rollout.robot_bytes(self.model))
 
     @property
     def hypervolume_reference(self) -> tuple[float, ...]:
@@ -243,3 +276,11 @@ class RobotProblem:
     """pareto.csv's boolean column whose members `write_front` also writes to front/."""
     front_label = "gait"
     """pareto.csv's column that labels the points of the front's figure."""
+
+
+def _episodes_per_genome(conditions) -> int:
+    """K of conditions (P, K) drawn for K episodes a genome; 1 for conditions (P,) or None."""
+    if conditions is None:
+        return 1
+    time_s = (conditions.push if isinstance(conditions, Perturbation) else conditions).time_s
+    return time_s.shape[1] if time_s.ndim == 2 else 1

@@ -171,7 +171,9 @@ class CoevolutionProblem(RobotProblem):
 
     def summary(self, fitness, metrics: rollout.EpisodeMetrics, population) -> dict:
         """Episode, gait and morphology columns of one generation (of its best genome by the
-        first objective, and of the whole population)."""
+        first objective, and of the whole population; of each genome's first episode where it has
+        several, `SimConfig.episodes_per_genome`)."""
+        metrics = self.first_episodes(metrics)  # of several a genome: the first
         best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
         lengths = jax.vmap(self.lengths)(population)
         walking = gait.walks(metrics, self.sim)

@@ -127,7 +127,9 @@ class PinoControllerProblem(RobotProblem):
 
     def summary(self, fitness, metrics, population) -> dict:
         """Episode and gait columns of one generation (of its best genome by the first
-        objective, and of the whole population)."""
+        objective, and of the whole population; of each genome's first episode where it has
+        several, `SimConfig.episodes_per_genome`)."""
+        metrics = self.first_episodes(metrics)  # of several a genome: the first
         best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
         walking = gait.walks(metrics, self.sim)
         return {
