@@ -11,7 +11,7 @@ subclass is a frozen dataclass with `sim`, `objectives` and `robot` fields that 
     pd_gains                   dict(kp=..., kd=..., torque_limit=...) of the servos
     population_inputs(population, conditions) -> (models, in_axes, params, initial)
     genome_inputs(genes) -> (model, params, initial)          one genome, unpushed
-    episode_record(metrics) -> dict    genome.json's `episode`
+    episode_record(metrics, fitness) -> dict   genome.json's `episode` ((K,) its fitness)
     solution_fields(genes) -> dict     what else genome.json says of the genome
     solution_xml(genes) -> str         robot.xml, carrying the run's simulation settings
     native_episode(genes, *, mj_model, until_stopped, ...)  the C engine's episode
@@ -245,8 +245,8 @@ class RobotProblem:
         genes = np.asarray(genes)
         record, metrics = self.jit_trajectory(jnp.asarray(genes))
         record = {k: np.asarray(v) for k, v in record.items()}
-        episode = self.episode_record(metrics)
         episode_fitness = np.asarray(objectives.evaluate(self.objectives, metrics, self.sim))
+        episode = self.episode_record(metrics, episode_fitness)
         best = {
             "fitness": float(episode_fitness[0]),
             "objective": self.objectives[0],

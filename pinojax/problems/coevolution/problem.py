@@ -20,7 +20,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import gait, morphology, objectives, replay, rollout
+from pinojax import gait, morphology, replay, rollout
 from pinojax.config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
@@ -238,7 +238,7 @@ class CoevolutionProblem(RobotProblem):
         """robot.xml of one genome (G,): the robot with its lengths."""
         return self.robot_xml(np.asarray(self.lengths(jnp.asarray(genes)), dtype=float))
 
-    def episode_record(self, metrics) -> dict:
+    def episode_record(self, metrics, fitness) -> dict:
         """genome.json's `episode`: every episode metric, the distances and speed [m, m/s],
         whether it walks and its fitness under the first objective."""
         episode = {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(metrics).items()}
@@ -246,8 +246,7 @@ class CoevolutionProblem(RobotProblem):
         episode["forward_m"] = float(np.asarray(metrics.forward_m))
         episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
         episode["walks"] = bool(gait.walks(metrics, self.sim))
-        episode["fitness"] = float(np.asarray(
-            objectives.evaluate(self.objectives, metrics, self.sim))[0])
+        episode["fitness"] = float(fitness[0])
         return episode
 
     def solution_fields(self, genes) -> dict:

@@ -53,8 +53,8 @@ from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
 
 
-#: Episode objectives the C engine's replay scores (`replay.native_episode_metrics`).
-NATIVE_OBJECTIVES = tuple(objectives.REGISTRY)
+#: Episode objectives the C engine's replay scores (`replay.native_episode_metrics`): all.
+NATIVE_OBJECTIVES = RobotProblem.native_objectives
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -190,7 +190,7 @@ class PinoControllerProblem(RobotProblem):
         """robot.xml of a controller: the robot's (its body is not evolved)."""
         return self.robot_xml()
 
-    def episode_record(self, metrics) -> dict:
+    def episode_record(self, metrics, fitness) -> dict:
         """genome.json's `episode`: eq. 2's terms of the recorded episode and its gait."""
         return episode_terms(metrics, self.sim)
 
