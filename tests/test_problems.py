@@ -296,8 +296,10 @@ def test_several_episodes_a_genome_share_their_draws_across_the_generation(probl
         preset, sim=dataclasses.replace(sim, episodes_per_genome=1))).memory_bytes(10)
 
 
-@pytest.mark.slow  # compiles two short biped rollouts
+@pytest.mark.slow  # compiles one short biped rollout of 3 x 2 robots
 def test_the_fitness_of_several_episodes_is_the_mean_of_each_alone():
+    """Each of a genome's K episodes is its own: episode k's metrics do not depend on what
+    the other columns simulate, and the fitness is the mean of the K episodes' fitness."""
     import jax
     import jax.numpy as jnp
 
@@ -310,11 +312,14 @@ def test_the_fitness_of_several_episodes_is_the_mean_of_each_alone():
     metrics = problem.jit_evaluate(population, conditions)
     assert metrics.distance_m.shape == (3, 2)
     fitness = np.asarray(problem.fitness(metrics))
-    alone = problems.make(dataclasses.replace(
-        config, sim=dataclasses.replace(sim, episodes_per_genome=1)))
-    each = [np.asarray(alone.fitness(alone.jit_evaluate(
-        population, jax.tree_util.tree_map(lambda x, k=k: x[:, k], conditions))))
-        for k in range(2)]
+    each = []
+    for k in range(2):  # both columns meet draw k: the same program, episode k twice
+        twice = jax.tree_util.tree_map(lambda x, k=k: jnp.stack([x[:, k], x[:, k]], 1),
+                                       conditions)
+        alone = problem.jit_evaluate(population, twice)
+        np.testing.assert_array_equal(alone.distance_m[:, 0], alone.distance_m[:, 1])
+        np.testing.assert_array_equal(alone.distance_m[:, k], metrics.distance_m[:, k])
+        each.append(np.asarray(problem.fitness(alone)))
     assert not np.allclose(each[0], each[1])  # the two pushes differ
     np.testing.assert_allclose(fitness, (each[0] + each[1]) / 2, rtol=1e-6, atol=1e-9)
     assert jnp.asarray(problem.summary(problem.fitness(metrics), metrics, population)[

@@ -27,9 +27,13 @@ def test_the_surrogate_is_the_walk_and_its_gradient_is_truncated(walker):
     problem, genes = walker
     f = refine.value_and_grad(problem, STEPS)
     value, whole = f(genes, window=STEPS)
-    # Upright the whole time, J is the forward displacement of the centre of mass.
-    record, metrics = problem.trajectory(genes)
-    assert float(value) == pytest.approx(float(metrics.forward_m), abs=2e-4)
+    # Upright the whole time, J is the forward displacement of the centre of mass: the C
+    # engine's (float64; about 2 mm in these 0.1 s, within 1.3e-5 m of MJX's episode on the
+    # CPU), which costs no second compile.
+    native = refine.native_walk(problem, np.asarray(genes))
+    assert native["time_alive_s"] == pytest.approx(STEPS * problem.sim.control_dt_s)
+    assert float(value) == pytest.approx(native["forward_m"], abs=4e-5)
+    assert abs(native["forward_m"]) > 1e-3
     assert np.all(np.isfinite(np.asarray(whole))) and float(jnp.linalg.norm(whole)) > 0
     same, _ = f(genes, window=STEPS)
     _, truncated = f(genes, window=20)
