@@ -22,8 +22,8 @@ import mujoco
 import numpy as np
 
 from pinojax import gait, replay
-from pinojax.problems.coevolution import show
 from pinojax.io.checkpoint import CheckpointError
+from pinojax.problems.coevolution import show
 from pinojax.robots import BIPED10, Layout
 
 PAPER_LENGTHS_M = {"upper_body": 0.667, "thigh": 0.1309, "shank": 0.0726}
@@ -34,7 +34,7 @@ def check_from_qpos(run: show.Run) -> dict:
     model, sim = run.mj_model, run.config.sim
     layout = Layout.from_model(BIPED10, model)
     data = mujoco.MjData(model)
-    counter = gait.start_counter()
+    counter = gait.start_counter(np)
     com, first_stop = [], None
     alive = np.asarray(run.trajectory["alive"], bool)
     for i, qpos in enumerate(run.trajectory["qpos"]):
@@ -45,8 +45,8 @@ def check_from_qpos(run: show.Run) -> dict:
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         com.append(data.subtree_com[layout.root_body].copy())
-        counter = replay._count_steps(counter, replay.native_foot_heights(model, data, layout),
-                                      sim)
+        counter = gait.count_steps(counter, replay.native_foot_heights(model, data, layout),
+                                   sim, np)
     com = np.asarray(com)
     walked = len(com) if first_stop is None else first_stop
     time_s = np.asarray(run.trajectory["time_s"])

@@ -11,8 +11,8 @@ upright all along (upper body within `upright_tilt_deg` of vertical and its cent
 least `upright_height_fraction` of its starting height), took at least `walk_min_steps` steps
 and moved its centre of mass forward at `walk_min_speed_m_s` or more on average.
 
-The functions are written with `jax.numpy` on arrays of any leading shape, so the MJX rollout,
-the C-engine replay and the tests share them.
+The functions work on arrays of any leading shape, of `jax.numpy` (the MJX rollout) or of
+`numpy` (the C-engine replay, `xp=numpy`), so both engines and the tests share them.
 """
 
 from __future__ import annotations
@@ -35,21 +35,24 @@ class StepCounter:
     steps: jax.Array      # () int32: alternating steps so far
 
 
-def start_counter() -> StepCounter:
-    return StepCounter(lifted=jnp.zeros(2, bool), last_foot=jnp.array(-1, jnp.int32),
-                       steps=jnp.array(0, jnp.int32))
+def start_counter(xp=jnp) -> StepCounter:
+    """No foot lifted, no step yet (arrays of `xp`: jax.numpy or numpy)."""
+    return StepCounter(lifted=xp.zeros(2, bool), last_foot=xp.asarray(-1, xp.int32),
+                       steps=xp.asarray(0, xp.int32))
 
 
-def count_steps(counter: StepCounter, foot_height_m: jax.Array, sim: SimConfig) -> StepCounter:
+def count_steps(counter: StepCounter, foot_height_m: jax.Array, sim: SimConfig,
+                xp=jnp) -> StepCounter:
     """The counter after one observation of the two feet's lowest points above the floor (2,)
-    [m]. Should both feet land at once, the left one is taken first."""
+    [m] (arrays of `xp`: jax.numpy or numpy). Should both feet land at once, the left one is
+    taken first."""
     lifted = counter.lifted | (foot_height_m > sim.step_clearance_m)
     down = lifted & (foot_height_m <= sim.touchdown_height_m)
     last, steps = counter.last_foot, counter.steps
     for foot in (0, 1):
         new_step = down[foot] & (last != foot)
-        steps = steps + new_step.astype(jnp.int32)
-        last = jnp.where(down[foot], jnp.int32(foot), last)
+        steps = steps + new_step.astype(xp.int32)
+        last = xp.where(down[foot], xp.int32(foot), last)
     return StepCounter(lifted=lifted & ~down, last_foot=last, steps=steps)
 
 

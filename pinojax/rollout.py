@@ -27,58 +27,16 @@ import mujoco
 from pinojax._mjx import mjx  # before any mujoco.mjx module: it hides MJX's Warp notices
 from mujoco.mjx._src import support as mjx_support
 
-from pinojax import gait
+from pinojax import episode
 from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
+from pinojax.episode import EpisodeMetrics  # re-exported: rollout.EpisodeMetrics
 from pinojax.robots import Layout
 
 _MJX_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
                     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
                     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
-
-
-@jax.tree_util.register_dataclass
-@dataclasses.dataclass(frozen=True)
-class EpisodeMetrics:
-    """Per-episode results of one robot (add a leading (P,) axis for a population)."""
-
-    com_start_m: jax.Array          # (3,) centre of mass at the start
-    com_end_m: jax.Array            # (3,) centre of mass when the robot stopped or time ran out
-    torque_integral_nms: jax.Array  # integral of sum_i |tau_i| dt  [N*m*s]
-    angular_velocity_integral_rad: jax.Array  # integral of |upper-body angular velocity| dt [rad]
-    foot_lift_max_m: jax.Array      # highest lift of a foot above the floor [m]
-    power_max_w: jax.Array          # max over time of sum_i |tau_i qdot_i| [W]
-    energy_j: jax.Array             # integral of sum_i |tau_i qdot_i| dt [J]
-    tilt_max_deg: jax.Array         # largest tilt of the upper body from vertical [deg]
-    time_alive_s: jax.Array         # time until the robot stopped (or the episode length) [s]
-    com_upright_m: jax.Array        # (3,) centre of mass at the last instant it was upright
-    time_upright_s: jax.Array       # that instant [s] (see `pinojax.gait.is_upright`)
-    com_height_min_m: jax.Array     # lowest height of the centre of mass while alive [m]
-    steps: jax.Array                # int32: alternating steps (`pinojax.gait.count_steps`)
-    fell: jax.Array                 # bool: a part other than the feet touched the floor
-    stalled: jax.Array              # bool: stayed in place for the stall time
-    diverged: jax.Array             # bool: NaN/Inf or exploding state, quarantined
-
-    @property
-    def distance_m(self) -> jax.Array:
-        """Horizontal distance of the centre of mass from its start (eq. 10) [m]."""
-        return jnp.linalg.norm(self.com_end_m[..., :2] - self.com_start_m[..., :2], axis=-1)
-
-    @property
-    def forward_m(self) -> jax.Array:
-        """Displacement of the centre of mass along +x [m]."""
-        return self.com_end_m[..., 0] - self.com_start_m[..., 0]
-
-    @property
-    def forward_upright_m(self) -> jax.Array:
-        """Displacement of the centre of mass along +x until it was last upright [m]."""
-        return self.com_upright_m[..., 0] - self.com_start_m[..., 0]
-
-    @property
-    def speed_m_s(self) -> jax.Array:
-        """Mean forward speed of the centre of mass while alive [m/s]."""
-        return self.forward_m / jnp.maximum(self.time_alive_s, 1e-9)
 
 
 @jax.tree_util.register_dataclass
@@ -235,27 +193,35 @@ def foot_heights(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array:
 class _Carry:
     data: mjx.Data
     controller_state: object
-    metrics: EpisodeMetrics
-    alive: jax.Array
-    stall_anchor_m: jax.Array   # (2,) COM position the stall clock measures from
-    stall_anchor_s: jax.Array   # time the COM was last that far from the anchor
-    upright: jax.Array          # bool: upright at every control step so far
-    step_counter: gait.StepCounter
+    tally: episode.Tally        # the metrics so far, and what decides when the episode ends
     push: Push
     pushed: jax.Array           # bool: the push has been applied
     chunk: jax.Array
 
+    @property
+    def metrics(self) -> EpisodeMetrics:
+        return self.tally.metrics
 
-def _health(model: mjx.Model, data: mjx.Data, layout: Layout, sim: SimConfig):
-    """(fell, diverged) for the state in `data`."""
+    @property
+    def alive(self) -> jax.Array:
+        return self.tally.alive
+
+
+def read_step(model: mjx.Model, data: mjx.Data, layout: Layout, torque_integral, energy,
+              power_max) -> episode.StepReading:
+    """What the episode's rules (`pinojax.episode.account`) read of `data` after a control
+    step whose effort was `torque_integral` [N*m*s], `energy` [J] and `power_max` [W]."""
     geoms = layout.fall_geoms
-    axis_z = jnp.abs(data.geom_xmat[geoms, 2, 2])
-    lowest = (data.geom_xpos[geoms, 2] - axis_z * model.geom_size[geoms, 1]
-              - model.geom_size[geoms, 0])
-    fell = jnp.any(lowest < sim.fall_clearance_m)
-    finite = jnp.all(jnp.isfinite(data.qpos)) & jnp.all(jnp.isfinite(data.qvel))
-    diverged = ~finite | jnp.any(jnp.abs(data.qvel) > sim.max_speed)
-    return fell, diverged
+    return episode.StepReading(
+        time_s=data.time, com_m=data.subtree_com[layout.root_body],
+        lowest_fall_point_m=episode.lowest_fall_points(
+            jnp, data.geom_xpos[geoms, 2], data.geom_xmat[geoms, 2, 2],
+            model.geom_size[geoms, 1], model.geom_size[geoms, 0]),
+        qpos=data.qpos, qvel=data.qvel,
+        angular_speed_rad_s=jnp.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6]),
+        tilt_deg=episode.tilt_deg(jnp, data.xmat[layout.upper_body, 2, 2]),
+        foot_heights_m=foot_heights(model, data, layout),
+        torque_integral_nms=torque_integral, energy_j=energy, power_max_w=power_max)
 
 
 def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
@@ -288,80 +254,16 @@ def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: C
     data, torque_integral, energy, power_max = jax.lax.fori_loop(
         0, sim.control_every, physics_step, (data, zero, zero, zero))
     with jax.named_scope("metrics"):
-        return _account(model, layout, sim, carry, data, controller_state, torque_integral,
-                        energy, power_max, due)
-
-
-def _account(model, layout, sim, carry, data, controller_state, torque_integral, energy,
-             power_max, due) -> _Carry:
-    """The carry after a control step: health, the stall clock and the episode metrics."""
-    metrics = carry.metrics
-    # Health and the stall clock.
-    fell, diverged = _health(model, data, layout, sim)
-    com = data.subtree_com[layout.root_body]
-    moved = jnp.linalg.norm(com[:2] - carry.stall_anchor_m) > sim.stall_distance_m
-    anchor = jnp.where(moved, com[:2], carry.stall_anchor_m)
-    anchor_s = jnp.where(moved, data.time, carry.stall_anchor_s)
-    stalled = data.time - anchor_s >= sim.stall_time_s
-
-    # Accumulate while alive; a diverged step contributes nothing.
-    count = carry.alive & ~diverged
-    angular_speed = jnp.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6])
-    z_axis_z = data.xmat[layout.upper_body, 2, 2]
-    tilt = jnp.degrees(jnp.arccos(jnp.clip(z_axis_z, -1.0, 1.0)))
-    feet = foot_heights(model, data, layout)
-    foot_lift = jnp.max(feet)
-    upright = carry.upright & gait.is_upright(tilt, com[2], metrics.com_start_m[2], sim)
-    step_counter = jax.tree_util.tree_map(
-        lambda new, old: jnp.where(count, new, old),
-        gait.count_steps(carry.step_counter, feet, sim), carry.step_counter)
-
-    def keep(new, old):
-        return jnp.where(count, new, old)
-
-    metrics = EpisodeMetrics(
-        com_start_m=metrics.com_start_m,
-        com_end_m=keep(com, metrics.com_end_m),
-        torque_integral_nms=keep(metrics.torque_integral_nms + torque_integral,
-                                 metrics.torque_integral_nms),
-        angular_velocity_integral_rad=keep(
-            metrics.angular_velocity_integral_rad + angular_speed * sim.control_dt_s,
-            metrics.angular_velocity_integral_rad),
-        foot_lift_max_m=keep(jnp.maximum(metrics.foot_lift_max_m, foot_lift),
-                             metrics.foot_lift_max_m),
-        power_max_w=keep(jnp.maximum(metrics.power_max_w, power_max), metrics.power_max_w),
-        energy_j=keep(metrics.energy_j + energy, metrics.energy_j),
-        tilt_max_deg=keep(jnp.maximum(metrics.tilt_max_deg, tilt), metrics.tilt_max_deg),
-        time_alive_s=keep(data.time, metrics.time_alive_s),
-        com_upright_m=jnp.where(count & upright, com, metrics.com_upright_m),
-        time_upright_s=jnp.where(count & upright, data.time, metrics.time_upright_s),
-        com_height_min_m=keep(jnp.minimum(metrics.com_height_min_m, com[2]),
-                              metrics.com_height_min_m),
-        steps=step_counter.steps,
-        fell=metrics.fell | (count & fell),
-        stalled=metrics.stalled | (count & ~fell & stalled),
-        diverged=metrics.diverged | (carry.alive & diverged),
-    )
-    alive = carry.alive & ~fell & ~stalled & ~diverged
-    return _Carry(data=data, controller_state=controller_state, metrics=metrics, alive=alive,
-                  stall_anchor_m=anchor, stall_anchor_s=anchor_s, upright=upright,
-                  step_counter=step_counter, push=carry.push, pushed=carry.pushed | due,
-                  chunk=carry.chunk)
+        reading = read_step(model, data, layout, torque_integral, energy, power_max)
+        return _Carry(data=data, controller_state=controller_state,
+                      tally=episode.account(jnp, carry.tally, reading, sim), push=carry.push,
+                      pushed=carry.pushed | due, chunk=carry.chunk)
 
 
 def _start(model, layout, sim, controller, params, initial, push=None) -> _Carry:
     data = initial_data(model, layout, initial, sim.initial_penetration_m)
-    com = data.subtree_com[layout.root_body]
-    zero = jnp.zeros((), data.qpos.dtype)
-    metrics = EpisodeMetrics(
-        com_start_m=com, com_end_m=com, torque_integral_nms=zero,
-        angular_velocity_integral_rad=zero, foot_lift_max_m=zero, power_max_w=zero,
-        energy_j=zero, tilt_max_deg=zero, time_alive_s=zero, com_upright_m=com,
-        time_upright_s=zero, com_height_min_m=com[2], steps=jnp.array(0, jnp.int32),
-        fell=jnp.array(False), stalled=jnp.array(False), diverged=jnp.array(False))
-    return _Carry(data=data, controller_state=controller.init(params), metrics=metrics,
-                  alive=jnp.array(True), stall_anchor_m=com[:2], stall_anchor_s=zero,
-                  upright=jnp.array(True), step_counter=gait.start_counter(),
+    return _Carry(data=data, controller_state=controller.init(params),
+                  tally=episode.start(jnp, data.subtree_com[layout.root_body], data.qpos.dtype),
                   push=no_push(data.qpos.dtype) if push is None else push,
                   pushed=jnp.array(False), chunk=jnp.array(0, jnp.int32))
 
