@@ -180,3 +180,27 @@ def test_the_robot_tasks_share_one_base(name):
     assert isinstance(problem, RobotProblem)
     assert problem.replays[0] == "alone"
     assert problem.hypervolume_reference == (0.0,) * len(problem.objectives)
+
+
+def test_the_paper_body_task_evolves_the_controller_on_the_papers_body():
+    """`coevolution_paper_body`: every genome has the paper's body, in MJX and in the C
+    engine's replay, and its runs cannot be resumed as co-evolution runs."""
+    import jax
+    import numpy as np
+
+    from pinojax.config import RunConfig, SimConfig
+    from pinojax.problems import coevolution
+
+    sim = SimConfig(episode_s=0.01)
+    body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))
+    free = problems.make(RunConfig(sim=sim))
+    assert body.genome.size == free.genome.size
+    genes = np.asarray(jax.random.uniform(jax.random.key(0), (4, body.genome.size)))
+    np.testing.assert_allclose(np.asarray(jax.vmap(body.lengths)(genes)),
+                               np.tile(coevolution.PAPER_BODY_M, (4, 1)), atol=1e-12)
+    assert not np.allclose(np.asarray(jax.vmap(free.lengths)(genes))[:, 1], 0.1309)
+    assert body.fingerprint()["genome"] != free.fingerprint()["genome"]
+    # The C engine's replay decodes with the task's own genome: another body, another start.
+    _, ours = body.native_episode(genes[0], steps=2)
+    _, theirs = free.native_episode(genes[0], steps=2)
+    assert not np.allclose(ours.metrics.com_start_m, theirs.metrics.com_start_m)

@@ -17,6 +17,7 @@ from pinojax.problems.base import Problem
 
 _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
+    "coevolution_paper_body": "pinojax.problems.coevolution:make_paper_body",
     "pino_controller": "pinojax.problems.pino_controller:make",
     "pino_controller_paper": "pinojax.problems.pino_controller:make_paper",
     "pino_controller_slow": "pinojax.problems.pino_controller:make_slow",

@@ -5,9 +5,12 @@
 engine's replay).
 """
 
-from pinojax.problems.coevolution.problem import (LAYOUT, NATIVE_OBJECTIVES, CoevolutionProblem,
-                                                  Phenotype, decode, hip_pitch_for, make,
+from pinojax.problems.coevolution.problem import (LAYOUT, NATIVE_OBJECTIVES, PAPER_BODY_LAYOUT,
+                                                  PAPER_BODY_M, CoevolutionProblem,
+                                                  PaperBodyProblem, Phenotype, decode,
+                                                  hip_pitch_for, make, make_paper_body,
                                                   problem_for, replay_genome)
 
-__all__ = ["LAYOUT", "NATIVE_OBJECTIVES", "CoevolutionProblem", "Phenotype", "decode",
-           "hip_pitch_for", "make", "problem_for", "replay_genome"]
+__all__ = ["LAYOUT", "NATIVE_OBJECTIVES", "PAPER_BODY_LAYOUT", "PAPER_BODY_M",
+           "CoevolutionProblem", "PaperBodyProblem", "Phenotype", "decode", "hip_pitch_for",
+           "make", "make_paper_body", "problem_for", "replay_genome"]

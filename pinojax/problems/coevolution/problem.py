@@ -63,6 +63,17 @@ LAYOUT = GenomeLayout((
     Segment("initial_vy_m_s", 1, -0.05, 0.05, "m/s", "initial lateral velocity v_y"),
 ))
 
+#: The best body of the paper (section 5): upper body, thigh and shank [m].
+PAPER_BODY_M = (0.667, 0.1309, 0.0726)
+
+#: `LAYOUT` with the body held at the paper's: the thigh and shank genes decode to one value
+#: each (a range of one point), so the controller and the start alone evolve.
+PAPER_BODY_LAYOUT = GenomeLayout(tuple(
+    dataclasses.replace(s, low=PAPER_BODY_M[k], high=PAPER_BODY_M[k],
+                        description=f"{s.name[:-2]} length, held at the paper's {PAPER_BODY_M[k]} m")
+    if (k := {"thigh_m": 1, "shank_m": 2}.get(s.name)) else s
+    for s in LAYOUT.segments))
+
 _OFF_DIAGONAL = np.array([(i, j) for i in range(4) for j in range(4) if i != j])
 
 
@@ -90,9 +101,10 @@ def hip_pitch_for(hip_ahead_m, thigh_m, shank_m, knee_rad):
     return jnp.arcsin(jnp.clip(hip_ahead_m / reach, -1.0, 1.0)) - jnp.arctan2(b, a)
 
 
-def decode(genes: jax.Array, spec: biped10.Biped10Spec) -> Phenotype:
-    """The phenotype of one genome (G,) of the robot described by `spec`."""
-    v = {k: (x[0] if x.shape[-1] == 1 else x) for k, x in LAYOUT.decode(genes).items()}
+def decode(genes: jax.Array, spec: biped10.Biped10Spec,
+           layout: GenomeLayout = LAYOUT) -> Phenotype:
+    """The phenotype of one genome (G,) of `layout` for the robot described by `spec`."""
+    v = {k: (x[0] if x.shape[-1] == 1 else x) for k, x in layout.decode(genes).items()}
     thigh, shank = v["thigh_m"], v["shank_m"]
     lengths = jnp.stack([spec.total_length_m - 2 * (thigh + shank), thigh, shank])
     intra = jnp.zeros((4, 4), genes.dtype).at[_OFF_DIAGONAL[:, 0], _OFF_DIAGONAL[:, 1]].set(
@@ -147,7 +159,7 @@ class CoevolutionProblem(RobotProblem):
 
     def decode(self, genes: jax.Array) -> Phenotype:
         """The phenotype of one genome (G,)."""
-        return decode(genes, self.robot.spec)
+        return decode(genes, self.robot.spec, self.genome)
 
     def lengths(self, genes: jax.Array) -> jax.Array:
         """(upper body, thigh, shank) lengths [m] of one genome (G,)."""
@@ -205,7 +217,7 @@ class CoevolutionProblem(RobotProblem):
     def native_episode(self, genes, **options):
         """One genome (G,) in the C engine, float64: `replay_genome` under this problem's
         simulation setting."""
-        return replay_genome(genes, self.sim, **options)
+        return replay_genome(genes, self.sim, problem=self, **options)
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
@@ -303,25 +315,51 @@ def make(config) -> CoevolutionProblem:
     return problem_for(config.sim, tuple(config.objectives))
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class PaperBodyProblem(CoevolutionProblem):
+    """The co-evolution's controller and start evolved alone, on the paper's best body
+    (`PAPER_BODY_M`): does that body walk with this controller, and how does it compare with
+    the bodies the co-evolution finds?"""
+
+    name = "coevolution_paper_body"
+    genome = PAPER_BODY_LAYOUT
+
+
+def make_paper_body(config) -> PaperBodyProblem:
+    """The paper's-body problem of a `RunConfig` (its simulation setting and objectives)."""
+    return _paper_body_for(config.sim, tuple(config.objectives))
+
+
+@functools.lru_cache(maxsize=8)
+def _paper_body_for(sim: SimConfig, objectives: tuple[str, ...]) -> PaperBodyProblem:
+    return PaperBodyProblem(sim, objectives)
+
+
 def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
                   steps: int | None = None, until_stopped: bool = False,
-                  tolerance: float | None = None):
-    """One genome (G,) simulated in the C engine, float64: (record of (T, ...), metrics dict).
+                  tolerance: float | None = None, problem: CoevolutionProblem | None = None,
+                  push: rollout.Push | None = None):
+    """One genome (G,) simulated in the C engine, float64: (record of (T, ...), the episode's
+    tally, whose `metrics` are its `EpisodeMetrics`).
 
     The model is `mj_model` (e.g. a run's best/robot.xml) or, if None, the robot compiled with
     the genome's lengths. The controller and PD gains are the co-evolution problem's, so this
     is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
     `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
+    `problem` decodes the genome (default: the co-evolution's, `problem_for(sim)`); `push`
+    shoves the robot once, as in the rollout (`pinojax.replay.native_episode`).
     See `pinojax.replay.native_episode` for the record and the metrics.
     """
-    key = _replay_key(genes, sim, mj_model, steps, tolerance)
+    problem = problem_for(sim) if problem is None else problem  # built outside the x64 context
+    pushed = None if push is None else (float(np.asarray(push.time_s)),
+                                        tuple(np.asarray(push.velocity_m_s, float).tolist()))
+    key = (problem.name, pushed, *_replay_key(genes, sim, mj_model, steps, tolerance))
     full = sim.control_steps if steps is None else steps
     for stopped in ((until_stopped,) if until_stopped else (False, True)):
         hit = _RECENT_REPLAYS.get((key, stopped))
         # An episode ended "until stopped" that never stopped is the full episode.
         if hit is not None and (stopped == until_stopped or len(hit[0]["time_s"]) == full):
             return copy.deepcopy(hit)
-    problem = problem_for(sim)  # built outside the x64 context: shared, cached
     with jax.enable_x64(True):
         phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
         if mj_model is None:
@@ -335,7 +373,7 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
             mj_model, layout, sim, problem.controller, phenotype.controller,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
-            until_stopped=until_stopped, **problem.pd_gains)
+            until_stopped=until_stopped, push=push, **problem.pd_gains)
     if key is not None:
         _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
         while len(_RECENT_REPLAYS) > 4:

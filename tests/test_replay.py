@@ -1,0 +1,30 @@
+"""The C engine's replay under the rollout's conditions: a push."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pinojax.config import SimConfig
+from pinojax.problems.coevolution import replay_genome
+from pinojax.rollout import Push
+
+WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "walkers" / "seed-0"
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_a_push_in_the_c_engine_changes_the_velocity_once_at_its_time(axis):
+    genes = json.loads((WALKER / "genome.json").read_text())["genes"]
+    sim = SimConfig()
+    still, _ = replay_genome(genes, sim, steps=80)
+    velocity = np.zeros(2)
+    velocity[axis] = 0.3
+    pushed, _ = replay_genome(genes, sim, steps=80, push=Push(time_s=np.float64(0.04),
+                                                                velocity_m_s=velocity))
+    before = pushed["time_s"] < 0.04 - 1e-9
+    np.testing.assert_array_equal(pushed["qpos"][before], still["qpos"][before])
+    # After it the root drifts along the push: 0.3 m/s for the last 40 ms, less what the feet's
+    # friction takes back.
+    drift = pushed["qpos"][-1, axis] - still["qpos"][-1, axis]
+    assert 0.004 < drift < 0.3 * 0.04 + 1e-3, drift
