@@ -108,7 +108,8 @@ def test_mjx_steps_the_humanoid_like_the_c_engine(problem, flight):
     for name in ("torque_integral_nms", "energy_j", "power_max_w", "tilt_max_deg",
                  "foot_lift_max_m", "angular_velocity_integral_rad"):
         mjx_value = float(getattr(metrics, name))
-        assert replayed[name] == pytest.approx(mjx_value, rel=1e-5, abs=1e-9), name
+        assert float(getattr(replayed.metrics, name)) == pytest.approx(mjx_value, rel=1e-5,
+                                                                     abs=1e-9), name
     assert float(metrics.energy_j) > 1e-4 and float(metrics.torque_integral_nms) > 0.1
 
 

@@ -198,7 +198,7 @@ def test_a_native_replay_asked_again_is_remembered_and_equals_a_fresh_one(shown)
     assert len(biped._RECENT_REPLAYS) == 1
     # The same robot loaded again (another MjModel, the same compiled bytes), the full episode
     # asked for: served from the episode above, which did not stop in 40 steps
-    assert bool(stopped[1]["alive"]) and len(stopped[0]["time_s"]) == 40
+    assert bool(stopped[1].alive) and len(stopped[0]["time_s"]) == 40
     again = biped.replay_genome(genes, sim, mj_model=mujoco.MjModel.from_xml_path(
         str(folder / "best" / "robot.xml")), steps=40)
     assert len(biped._RECENT_REPLAYS) == 1
