@@ -4,10 +4,10 @@
 
 For a run of several seeds (`coevolve --seeds S`, which writes seeds/seed-<k>/), this copies
 each seed's genome.json, robot.xml and trajectory.npz into OUT/seed-<k>/, replays the genome in
-the C engine (float64) on that robot.xml (replay.json), draws filmstrip.png, and checks the gait
-a second time from the recorded qpos alone: the feet's and the centre of mass's heights come
-from the C engine's forward kinematics of each recorded pose, and the steps are counted from
-those (`pinojax.gait`). It prints a table and writes OUT/summary.json and OUT/summary.md.
+the C engine (float64) on that robot.xml (replay.json), draws filmstrip.png and stride.png
+(one stride, close up from the side), and checks the gait a second time from the recorded qpos
+alone: the feet's and the centre of mass's heights come from the C engine's forward kinematics
+of each recorded pose, and the steps are counted from those (`pinojax.gait`). It prints a table and writes OUT/summary.json and OUT/summary.md.
 """
 
 from __future__ import annotations
@@ -69,6 +69,7 @@ def seed_report(run_dir: Path, best_dir: str, out: Path) -> dict:
     (out / "replay.json").write_text(json.dumps(report, indent=2))
     try:
         show.write_filmstrip(run, out / "filmstrip.png")
+        show.write_stride_filmstrip(run, out / "stride.png")
     except RenderError as error:
         print(f"{best_dir}: no filmstrip ({error})")
     episode, native = run.best["episode"], report["native"]

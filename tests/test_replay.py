@@ -28,3 +28,15 @@ def test_a_push_in_the_c_engine_changes_the_velocity_once_at_its_time(axis):
     # friction takes back.
     drift = pushed["qpos"][-1, axis] - still["qpos"][-1, axis]
     assert 0.004 < drift < 0.3 * 0.04 + 1e-3, drift
+
+
+def test_left_touchdowns_follow_the_step_rule():
+    from pinojax.problems.coevolution import show
+
+    sim = SimConfig()
+    up, down = sim.step_clearance_m + 1e-3, sim.touchdown_height_m / 2
+    # A shuffle below the clearance counts nothing; each lift above it, then a landing, counts
+    # once, at the first sample back down.
+    left = [down, sim.step_clearance_m / 2, down, up, up, down, down, up, down]
+    heights = np.stack([left, np.zeros(len(left))], axis=1)
+    np.testing.assert_array_equal(show.left_touchdowns(heights, sim), [5, 8])

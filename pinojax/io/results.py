@@ -48,6 +48,7 @@ HISTORY = "history.csv"
 #: never shows a robot that best/ does not hold.
 VIDEO, GIF = "videos/best.mp4", "videos/best.gif"
 FILMSTRIP, KNEE_FILMSTRIP = "figures/filmstrip.png", "figures/knee_filmstrip.png"
+STRIDE_FILMSTRIP = "figures/stride.png"
 JOINTS = "figures/joints.png"
 REPLAY = "replay.json"
 """The C-engine replay's report, beside the genome it replays (best/ or front/knee/)."""
@@ -57,7 +58,8 @@ REPLAY = "replay.json"
 FRONT_ENDS = {"front/knee": KNEE_FILMSTRIP,
               "front/walking_end": "figures/walking_end_filmstrip.png",
               "front/trivial_end": "figures/trivial_end_filmstrip.png"}
-SHOWN = (VIDEO, GIF, FILMSTRIP, *FRONT_ENDS.values(), JOINTS, f"best/{REPLAY}")
+SHOWN = (VIDEO, GIF, FILMSTRIP, STRIDE_FILMSTRIP, *FRONT_ENDS.values(), JOINTS,
+         f"best/{REPLAY}")
 
 
 def versions() -> dict:

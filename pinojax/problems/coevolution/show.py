@@ -160,6 +160,60 @@ def write_filmstrip(run: Run, path=None) -> str:
                                         track_body=TRACK_BODY))
 
 
+def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
+    """Sample indices at which the left foot touches down, as `pinojax.gait` counts a step: it
+    rose above `sim.step_clearance_m` since its last touchdown and is back within
+    `sim.touchdown_height_m` of the floor. `foot_height_m` is (T, 2), left then right."""
+    lifted, found = False, []
+    for index, height in enumerate(np.asarray(foot_height_m)[:, 0]):
+        lifted = lifted or height > sim.step_clearance_m
+        if lifted and height <= sim.touchdown_height_m:
+            found.append(index)
+            lifted = False
+    return np.asarray(found, dtype=int)
+
+
+def stride_window(run: Run) -> tuple[int, int] | None:
+    """(first, last) sample of the walked part's middle stride: from one touchdown of the left
+    foot to its next one; None where the walk has fewer than two."""
+    from pinojax.robots import BIPED10, Layout
+
+    t = run.trajectory
+    walked = stop_index(t["alive"]) + 1
+    layout = Layout.from_model(BIPED10, run.mj_model)
+    data = mujoco.MjData(run.mj_model)
+    heights = np.empty((walked, 2))
+    for index, qpos in enumerate(t["qpos"][:walked]):
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(run.mj_model, data)
+        heights[index] = replay.native_foot_heights(run.mj_model, data, layout)
+    touchdowns = left_touchdowns(heights, run.config.sim)
+    if len(touchdowns) < 2:
+        return None
+    k = int(np.clip(np.searchsorted(touchdowns, walked // 2), 1, len(touchdowns) - 1))
+    return int(touchdowns[k - 1]), int(touchdowns[k])
+
+
+def write_stride_filmstrip(run: Run, path=None) -> str | None:
+    """8 frames of one stride (the middle one: a touchdown of the left foot to its next),
+    seen from the side and close enough that the legs fill the frame, each labelled with its
+    time; default path figures/stride.png. None (nothing written) where the robot took fewer
+    than two steps with its left foot."""
+    from pinojax.viz import render
+
+    window = stride_window(run)
+    if window is None:
+        return None
+    t = run.trajectory
+    shown = np.unique(np.rint(np.linspace(*window, FILMSTRIP_FRAMES)).astype(int))
+    frames = render.render_trajectory(run.mj_model, t["qpos"][shown], timestep_s=1.0, fps=1.0,
+                                      width=240, height=320, distance_m=1.0,
+                                      elevation_deg=-3.0, track_body=TRACK_BODY)
+    path = run.folder / results.STRIDE_FILMSTRIP if path is None else path
+    return str(render.filmstrip(frames, path, num_frames=len(shown),
+                                times_s=np.asarray(t["time_s"])[shown]))
+
+
 def write_joint_plot(run: Run, path=None) -> str:
     """The 10 joint angles over the walked part, foot contact (normal force above
     `CONTACT_FORCE_PER_WEIGHT` of the weight) shaded (fig. 9); default figures/joints.png."""
@@ -293,6 +347,10 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
             log(f"wrote {out['video']} ({out['video_frames']} frames at {VIDEO_FPS:g} fps)")
         out["filmstrip"] = write_filmstrip(run)
         log(f"wrote {out['filmstrip']}")
+        stride = write_stride_filmstrip(run)
+        if stride is not None:
+            out["stride"] = stride
+            log(f"wrote {stride}")
         for member, figure in results.FRONT_ENDS.items():  # a multi-objective run's front
             if (run.folder / member / "genome.json").is_file():
                 name = Path(figure).stem
