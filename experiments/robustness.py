@@ -32,8 +32,6 @@ CONDITIONS = {"unpushed": None, "push +x": (1.0, 0.0), "push -x": (-1.0, 0.0),
 def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
     size m/s, push time s) -> its row."""
-    import mujoco
-
     from pinojax import gait, problems
     from pinojax.config import RunConfig, SimConfig
     from pinojax.io import mjcf
