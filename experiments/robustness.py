@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     parser.add_argument("--episode-s", type=float, default=15.0)
     parser.add_argument("--push-m-s", type=float, default=0.04)
     parser.add_argument("--push-at-s", type=float, default=2.5)
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=2, help="processes (1: this one)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     if len(args.problem) not in (1, len(args.folders)):
@@ -105,13 +105,19 @@ def main(argv=None) -> int:
             parser.error(f"{folder} holds no seed-<k>/genome.json")
         jobs += [(folder, s.parent, name, c, args.episode_s, args.push_m_s, args.push_at_s)
                  for s in seeds for c in CONDITIONS]
-    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        rows = []
-        for row in pool.map(episode, jobs):
+    if args.workers < 1:
+        parser.error("--workers must be at least 1")
+    rows = []
+    pool = ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1 else None
+    try:
+        for row in (pool.map(episode, jobs) if pool else map(episode, jobs)):
             rows.append(row)
             print(f"{row['folder']} {row['seed']} {row['condition']}: "
                   f"{'survives' if row['survived'] else 'stops'} at {row['time_alive_s']:.2f} s, "
                   f"{row['forward_m']:.3f} m, {row['steps']} steps", flush=True)
+    finally:
+        if pool:
+            pool.shutdown()
     text = table(rows)
     print(text)
     if args.json:

@@ -40,3 +40,25 @@ def test_left_touchdowns_follow_the_step_rule():
     left = [down, sim.step_clearance_m / 2, down, up, up, down, down, up, down]
     heights = np.stack([left, np.zeros(len(left))], axis=1)
     np.testing.assert_array_equal(show.left_touchdowns(heights, sim), [5, 8])
+
+
+def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path, capsys):
+    from conftest import load_experiment
+
+    robustness = load_experiment("robustness")
+    walkers = WALKER.parent
+    out = tmp_path / "robust.json"
+    assert robustness.main([str(walkers), "--episode-s", "0.1", "--push-at-s", "0.05",
+                            "--push-m-s", "0.3", "--workers", "1", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    seeds = len(list(walkers.glob("seed-*/genome.json")))
+    assert len(report["rows"]) == seeds * 5
+    rows = {(r["seed"], r["condition"]): r for r in report["rows"]}
+    # A push forward carries the robot farther than no push in the same 0.1 s, one back less.
+    for seed in {r["seed"] for r in report["rows"]}:
+        assert (rows[seed, "push +x"]["forward_m"] > rows[seed, "unpushed"]["forward_m"]
+                > rows[seed, "push -x"]["forward_m"])
+    assert "| all pushes |" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        robustness.main([str(walkers), "--push-at-s", "20"])
+    assert stop.value.code == 2
