@@ -11,6 +11,7 @@ from typing import Callable
 import jax
 import jax.numpy as jnp
 
+from pinojax import gait
 from pinojax.config import SimConfig
 from pinojax.rollout import EpisodeMetrics
 
@@ -46,6 +47,27 @@ def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     episode_s = sim.control_steps * sim.control_dt_s
     credited = jnp.minimum(m.forward_upright_m, sim.walk_pace_m_s * episode_s)
     return credited * (m.time_upright_s / episode_s) ** 2
+
+
+#: What `walk_on` pays for each metre a walk covers beyond the pace, against 1 below it.
+WALK_ON_RATE = 0.5
+
+
+def walk_on(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """`walk` that goes on paying once robots walk [m]: its capped credit, plus half of each
+    metre beyond the pace for an episode that is a walk (`pinojax.gait.walks`: the whole
+    episode upright, alternating steps, no fall or stall).
+
+        walk + 0.5 x max(0, forward_upright - pace x episode) x [walks]
+
+    Under `walk` every walker at the pace ties (in the H100 run of 8 seeds every seed's best sat
+    at the cap from generation 19-156 on, while walkers 0.6-1.0 m long were in its last
+    generation). Here the farther walker wins, but at half the rate, and only while it stays a
+    walk: a robot that runs until it falls earns no more than under `walk`.
+    """
+    episode_s = sim.control_steps * sim.control_dt_s
+    beyond = jnp.maximum(m.forward_upright_m - sim.walk_pace_m_s * episode_s, 0.0)
+    return walk(m, sim) + WALK_ON_RATE * beyond * gait.walks(m, sim)
 
 
 def walk_distance(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
@@ -132,7 +154,7 @@ def pino_steady(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
 
 
 REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
-    "walk": walk, "walk_distance": walk_distance, "distance": distance, "movability": distance,
+    "walk": walk, "walk_on": walk_on, "walk_distance": walk_distance, "distance": distance, "movability": distance,
     "forward": forward, "efficiency": efficiency,
     "stability": stability, "pino": pino, "pino_walk": pino_walk, "pino_steady": pino_steady,
 }

@@ -126,3 +126,22 @@ def test_walking_movability(changes, movability):
     from pinojax import objectives
 
     assert float(objectives.walk_distance(walker(**changes), SIM)) == pytest.approx(movability)
+
+
+@pytest.mark.parametrize("changes, score", [
+    ({}, 0.3),                                                          # below the pace: walk's
+    ({"com_upright_m": np.array([0.8, 0.0, 0.5]),
+      "com_end_m": np.array([0.8, 0.0, 0.5])}, 0.5 + 0.5 * 0.3),        # 0.3 m beyond, at half
+    ({"com_upright_m": np.array([0.8, 0.0, 0.5]), "com_end_m": np.array([0.8, 0.0, 0.5]),
+      "steps": np.asarray(3)}, 0.5),                                    # not a walk: capped
+    ({"com_upright_m": np.array([0.8, 0.0, 0.5]), "time_upright_s": np.asarray(2.5),
+      "fell": np.asarray(True)}, 0.5 / 4),                              # a fall: walk's
+])
+def test_walk_on_pays_beyond_the_pace_only_for_a_walk(changes, score):
+    """`walk_on`: the `walk` objective (0.5 m of credit at the 0.1 m/s pace in 5 s), plus half
+    of each metre beyond the pace while the episode stays a walk."""
+    from pinojax import objectives
+
+    m = walker(**changes)
+    assert float(objectives.walk_on(m, SIM)) == pytest.approx(score)
+    assert float(objectives.walk_on(m, SIM)) >= float(objectives.walk(m, SIM))
