@@ -263,3 +263,24 @@ def test_a_long_tensorstore_error_keeps_the_operating_systems_reason():
     assert brief.endswith("(No space left on device [os_error_code='28'])")
     assert _brief(OSError(28, "No space left on device")) == (
         "OSError: [Errno 28] No space left on device")
+
+
+def test_history_rows_land_under_their_own_header(tmp_path):
+    """A resumed run appends to history.csv only under the header it would write itself: rows of
+    other columns (another version of pinojax) are a one-line error and leave the file whole;
+    an emptied file gets its header again."""
+    from pinojax.io import results
+
+    results.append_history(tmp_path, [{"generation": 0, "seed": 0, "fitness/best": 0.5}])
+    before = (tmp_path / results.HISTORY).read_bytes()
+    with pytest.raises(ValueError, match="new: episode/turning_rad; gone: none") as error:
+        results.append_history(tmp_path, [{"generation": 1, "seed": 0, "fitness/best": 0.6,
+                                           "episode/turning_rad": 3.0}])
+    assert len(str(error.value).splitlines()) == 1
+    assert (tmp_path / results.HISTORY).read_bytes() == before
+    results.append_history(tmp_path, [{"generation": 1, "seed": 0, "fitness/best": 0.6}])
+    assert [r["generation"] for r in results.read_history(tmp_path)] == [0.0, 1.0]
+    assert results.read_history(tmp_path, before_generation=0) == []  # emptied
+    results.append_history(tmp_path, [{"generation": 0, "seed": 0, "fitness/best": 0.7}])
+    assert results.read_history(tmp_path) == [{"generation": 0.0, "seed": 0.0,
+                                               "fitness/best": 0.7}]

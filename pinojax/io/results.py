@@ -147,10 +147,23 @@ def history_rows(generation: int, metrics: dict, wall_s: float) -> list[dict]:
 
 def append_history(out_dir, rows: list[dict], *, name: str = HISTORY) -> None:
     """Append `rows` to history.csv (or `name`; written with its header when new) and sync it
-    to disk; a failed write (a full disk) leaves the file as it was, with a one-line OSError."""
+    to disk; a failed write (a full disk) leaves the file as it was, with a one-line OSError,
+    and rows whose columns are not the file's (a run resumed by another version) a one-line
+    ValueError, the file untouched."""
     path = Path(out_dir) / name
-    new = not path.exists()
-    size = 0 if new else path.stat().st_size
+    size = path.stat().st_size if path.exists() else 0
+    new = size == 0  # missing, or emptied by a resume from generation 0: write the header
+    if not new:
+        with path.open(newline="") as f:
+            header = next(csv.reader(f), [])
+        if header != list(rows[0]):
+            # Rows written under another header would land in the wrong columns.
+            added = [c for c in rows[0] if c not in header]
+            missing = [c for c in header if c not in rows[0]]
+            raise ValueError(
+                f"{path} has other columns than this run writes (new: "
+                f"{', '.join(added) or 'none'}; gone: {', '.join(missing) or 'none'}): it was "
+                "written by another version of pinojax; resume it with that version")
     try:
         with path.open("a", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=list(rows[0]))
