@@ -23,10 +23,10 @@ import numpy as np
 
 from pinojax import gait, replay
 from pinojax.io.checkpoint import CheckpointError
-from pinojax.problems.coevolution import show
+from pinojax.problems.coevolution import PAPER_BODY_M, show
 from pinojax.robots import BIPED10, Layout
 
-PAPER_LENGTHS_M = {"upper_body": 0.667, "thigh": 0.1309, "shank": 0.0726}
+PAPER_LENGTHS_M = dict(zip(BIPED10.length_names, PAPER_BODY_M))
 
 
 def check_from_qpos(run: show.Run) -> dict:

@@ -182,8 +182,8 @@ def native_walk(problem, genes) -> dict:
     distance [m], time alive [s], steps, whether it walks, and its walk and walk_distance."""
     lengths = np.asarray(problem.lengths(jnp.asarray(genes)), dtype=float)
     model = mujoco.MjModel.from_xml_string(problem.robot_xml(lengths))
-    _, metrics = problem.native_episode(np.asarray(genes), mj_model=model)
-    m = replay.native_episode_metrics(metrics)
+    _, tally = problem.native_episode(np.asarray(genes), mj_model=model)
+    m = tally.metrics
     with jax.enable_x64(True):
         walk, walk_distance = np.asarray(objectives.evaluate(("walk", "walk_distance"), m,
                                                              problem.sim), float)

@@ -19,7 +19,7 @@ from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import EpisodeMetrics, trunk_pitch_roll, with_options
+from pinojax.rollout import trunk_pitch_roll, with_options
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
@@ -76,7 +76,7 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
 def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout,
                         effort=(0.0, 0.0, 0.0)) -> episode.StepReading:
     """What the episode's rules read of `data` after a control step (as `rollout.read_step`),
-    as float64 copies; `effort` is the control step's (integral of sum |tau| [N*m*s],
+    in float64; `effort` is the control step's (integral of sum |tau| [N*m*s],
     mechanical energy [J], peak power [W]) over its physics steps. Like the rollout, it reads
     the kinematics that `mj_step` left in `data` (computed before its last integration)."""
     geoms = layout.fall_geoms
@@ -86,37 +86,17 @@ def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
         lowest_fall_point_m=episode.lowest_fall_points(
             np, data.geom_xpos[geoms, 2], data.geom_xmat[geoms, 8],  # xmat row-major: [2, 2]
             model.geom_size[geoms, 1], model.geom_size[geoms, 0]),
-        qpos=data.qpos.copy(), qvel=data.qvel.copy(),
+        qpos=data.qpos, qvel=data.qvel,
         angular_speed_rad_s=np.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6]),
         tilt_deg=episode.tilt_deg(np, data.xmat[layout.upper_body, 8]),
         foot_heights_m=native_foot_heights(model, data, layout),
         torque_integral_nms=torque_integral, energy_j=energy, power_max_w=power_max)
 
 
-def native_health(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout,
-                  sim: SimConfig) -> tuple[bool, bool]:
-    """(fell, diverged) of the state in `data` (`pinojax.episode.health`)."""
-    fell, diverged = episode.health(np, native_step_reading(model, data, layout), sim)
-    return bool(fell), bool(diverged)
-
-
-def native_metrics_start(data: mujoco.MjData, layout: Layout) -> episode.Tally:
-    """The episode's tally at the initial state (after `mj_forward`), as `rollout._start`."""
-    return episode.start(np, data.subtree_com[layout.root_body].copy(), np.float64)
-
-
 def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout):
     """Height of each foot's lowest contact sphere above the floor (2,) [m]."""
     bottom = data.geom_xpos[layout.foot_geoms, 2] - model.geom_size[layout.foot_geoms, 0]
     return bottom.min(axis=1)
-
-
-def native_metrics_update(tally: episode.Tally, model: mujoco.MjModel, data: mujoco.MjData,
-                          layout: Layout, sim: SimConfig,
-                          effort: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> episode.Tally:
-    """The tally after one control step (`pinojax.episode.account`, the rollout's rules);
-    `effort` as in `native_step_reading`."""
-    return episode.account(np, tally, native_step_reading(model, data, layout, effort), sim)
 
 
 def native_summary(tally: episode.Tally, sim: SimConfig) -> dict:
@@ -136,12 +116,6 @@ def native_summary(tally: episode.Tally, sim: SimConfig) -> dict:
     summary["speed_m_s"] = summary["forward_m"] / max(summary["time_alive_s"], 1e-9)
     summary["walks"] = bool(gait.walks(m, sim))
     return summary
-
-
-def native_episode_metrics(tally: episode.Tally) -> EpisodeMetrics:
-    """`EpisodeMetrics` (NumPy) of a replay's tally: what `gait.walks` and every objective
-    read."""
-    return tally.metrics
 
 
 def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
@@ -165,7 +139,7 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]
     steps = sim.control_steps if steps is None else steps
     state = controller.init(params)
-    metrics = native_metrics_start(data, layout)
+    tally = episode.start(np, data.subtree_com[layout.root_body].copy(), np.float64)
     keys = ("time_s", "qpos", "joint_angles_rad", "foot_force_per_weight", "alive", "com_m")
     record = {k: [] for k in keys}
     push_time_s = np.inf if push is None else float(np.asarray(push.time_s))
@@ -186,13 +160,13 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
             power = float(np.sum(np.abs(torque * data.qvel[layout.joint_dof])))
             effort += (np.sum(np.abs(torque)) * sim.timestep_s, power * sim.timestep_s, 0.0)
             effort[2] = max(effort[2], power)
-        metrics = native_metrics_update(metrics, model, data, layout, sim, tuple(effort))
+        tally = episode.account(np, tally, native_step_reading(model, data, layout, effort), sim)
         record["time_s"].append(data.time)
         record["qpos"].append(data.qpos.copy())
         record["joint_angles_rad"].append(data.qpos[layout.joint_qpos].copy())
         record["foot_force_per_weight"].append(data.sensordata[layout.foot_sensor_adr] / weight)
-        record["alive"].append(bool(metrics.alive))
+        record["alive"].append(bool(tally.alive))
         record["com_m"].append(data.subtree_com[layout.root_body].copy())
-        if until_stopped and not metrics.alive:
+        if until_stopped and not tally.alive:
             break
-    return {k: np.asarray(v) for k, v in record.items()}, metrics
+    return {k: np.asarray(v) for k, v in record.items()}, tally

@@ -31,7 +31,6 @@ import mujoco
 import numpy as np
 
 from pinojax import objectives, rollout
-from pinojax import replay as native
 from pinojax.config import SimConfig
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
@@ -62,7 +61,7 @@ class RobotProblem:
     robot: Robot
 
     native_objectives: tuple[str, ...] = tuple(objectives.REGISTRY)
-    """The objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics`)."""
+    """The objectives the C engine's replay can score (`pinojax.replay.native_episode`)."""
     varies_friction: bool = True
     """Whether the conditions of an evaluation may scale the floor's friction
     (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""
@@ -224,11 +223,10 @@ class RobotProblem:
             return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), float)
         if name != "native":
             raise ValueError(f"unknown replay {name!r}; choose from alone, native")
-        _, metrics = self.native_episode(genes, mj_model=self.native_model(genes),
-                                         until_stopped=True)
+        _, tally = self.native_episode(genes, mj_model=self.native_model(genes),
+                                       until_stopped=True)
         with jax.enable_x64(True):  # score the float64 episode in float64
-            values = objectives.evaluate(self.objectives, native.native_episode_metrics(metrics),
-                                         self.sim)
+            values = objectives.evaluate(self.objectives, tally.metrics, self.sim)
         scored = [n in self.native_objectives for n in self.objectives]
         return np.where(scored, np.asarray(values, float), np.nan)
 

@@ -29,7 +29,7 @@ from pinojax.io import mjcf
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
-#: Objectives the C engine's replay can score (`pinojax.replay.native_episode_metrics`).
+#: Objectives the C engine's replay can score (`pinojax.replay.native_episode`).
 NATIVE_OBJECTIVES = ("walk", "distance", "movability", "forward")
 
 LAYOUT = GenomeLayout((
@@ -304,10 +304,14 @@ class CoevolutionProblem(RobotProblem):
         return show.show(run_dir, video=video, log=log)
 
 
-@functools.lru_cache(maxsize=8)
 def problem_for(sim: SimConfig, objectives: tuple[str, ...] = ("walk",)) -> CoevolutionProblem:
     """The co-evolution problem of a simulation setting (shared, so compiles are shared)."""
-    return CoevolutionProblem(sim, tuple(objectives))
+    return _shared(CoevolutionProblem, sim, tuple(objectives))
+
+
+@functools.lru_cache(maxsize=8)
+def _shared(kind: type, sim: SimConfig, objectives: tuple[str, ...]):
+    return kind(sim, objectives)
 
 
 def make(config) -> CoevolutionProblem:
@@ -327,12 +331,7 @@ class PaperBodyProblem(CoevolutionProblem):
 
 def make_paper_body(config) -> PaperBodyProblem:
     """The paper's-body problem of a `RunConfig` (its simulation setting and objectives)."""
-    return _paper_body_for(config.sim, tuple(config.objectives))
-
-
-@functools.lru_cache(maxsize=8)
-def _paper_body_for(sim: SimConfig, objectives: tuple[str, ...]) -> PaperBodyProblem:
-    return PaperBodyProblem(sim, objectives)
+    return _shared(PaperBodyProblem, config.sim, tuple(config.objectives))
 
 
 def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
@@ -374,10 +373,9 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
             until_stopped=until_stopped, push=push, **problem.pd_gains)
-    if key is not None:
-        _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
-        while len(_RECENT_REPLAYS) > 4:
-            del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]
+    _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
+    while len(_RECENT_REPLAYS) > 4:
+        del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]
     return result
 
 

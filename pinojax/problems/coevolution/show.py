@@ -164,12 +164,15 @@ def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
     """Sample indices at which the left foot touches down, as `pinojax.gait` counts a step: it
     rose above `sim.step_clearance_m` since its last touchdown and is back within
     `sim.touchdown_height_m` of the floor. `foot_height_m` is (T, 2), left then right."""
-    lifted, found = False, []
-    for index, height in enumerate(np.asarray(foot_height_m)[:, 0]):
-        lifted = lifted or height > sim.step_clearance_m
-        if lifted and height <= sim.touchdown_height_m:
+    from pinojax import gait
+
+    counter, found = gait.start_counter(np), []
+    for index, heights in enumerate(np.asarray(foot_height_m)):
+        lifted = bool(counter.lifted[0])
+        counter = gait.count_steps(counter, heights, sim, np)
+        # Its touchdown is what clears a foot's lifted flag (`gait.count_steps`).
+        if lifted and not counter.lifted[0]:
             found.append(index)
-            lifted = False
     return np.asarray(found, dtype=int)
 
 

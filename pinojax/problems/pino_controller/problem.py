@@ -53,7 +53,7 @@ from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
 
 
-#: Episode objectives the C engine's replay scores (`replay.native_episode_metrics`): all.
+#: Episode objectives the C engine's replay scores (`replay.native_episode`): all.
 NATIVE_OBJECTIVES = RobotProblem.native_objectives
 
 
@@ -224,9 +224,9 @@ class PinoControllerProblem(RobotProblem):
         folder = Path(run_dir) / best_dir
         best = results.load_best(run_dir, best_dir, genome=self.genome)
         model = mjcf.load_model(folder / "robot.xml")
-        _, metrics = self.native_episode(np.asarray(best["genes"]), mj_model=model)
+        _, tally = self.native_episode(np.asarray(best["genes"]), mj_model=model)
         with jax.enable_x64(True):
-            native = episode_terms(replay.native_episode_metrics(metrics), self.sim)
+            native = episode_terms(tally.metrics, self.sim)
         keys = ("time_alive_s", "forward_m", "steps", "fell", "stalled", "walks",
                 "foot_lift_max_m", "power_max_w", "energy_j", "head_tilt_max_deg")
         report = {"mjx": {k: best["episode"].get(k) for k in keys},
