@@ -298,11 +298,11 @@ def build_models(setup: Setup, lengths: jax.Array):
 def make_evaluate(setup: Setup, sim: SimConfig, in_axes):
     """`(models, params, initial) -> EpisodeMetrics (P,)`: the population's batched rollout."""
     spec = setup.spec
+    episode = rollout.Episode(setup.layout, sim, setup.controller, kp=spec.kp_nm_per_rad,
+                              kd=spec.kd_nms_per_rad, torque_limit=spec.torque_limit_nm)
 
     def evaluate(models, params, initial):
-        return rollout.simulate_population(
-            models, in_axes, setup.layout, sim, setup.controller, params, initial,
-            kp=spec.kp_nm_per_rad, kd=spec.kd_nms_per_rad, torque_limit=spec.torque_limit_nm)
+        return rollout.simulate_population(episode, models, in_axes, params, initial)
 
     return evaluate
 

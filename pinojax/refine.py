@@ -11,8 +11,9 @@ upper body's tilt from vertical, z_t [m] the height of the centre of mass and z_
 tilt_max and h the run's upright limits (`SimConfig.upright_tilt_deg`,
 `upright_height_fraction`): J is the forward distance walked while upright (what the
 `walk_distance` objective credits), with the hard "upright" test of `pinojax.gait` smoothed
-so that it has a gradient. The episode is the MJX rollout of the run (`rollout.control_step`,
-one Newton iteration, so every step is reverse-differentiable), never ended early.
+so that it has a gradient. The episode is the MJX rollout of the run
+(`pinojax.rollout.Episode.step`, one Newton iteration, so every step is
+reverse-differentiable), never ended early.
 
 The gradient is taken with `jax.grad` through the episode, truncated: the state entering each
 window of `window_s` after the first is a constant (`lax.stop_gradient`), so a gene is
@@ -47,7 +48,7 @@ import mujoco
 import numpy as np
 import optax
 
-from pinojax import gait, objectives, replay, rollout
+from pinojax import gait, objectives, replay
 from pinojax.config import SimConfig
 from pinojax.io import mjcf
 
@@ -142,12 +143,8 @@ def walk_surrogate(problem, genes, window, *, steps: int):
     `window` control steps (a traced int: one program serves every window) [m]."""
     phenotype = problem.decode(genes.astype(problem.model.opt.timestep.dtype))
     model = problem.edited_model(phenotype.lengths_m)
-    gains = problem.pd_gains
-    step = jax.checkpoint(functools.partial(
-        rollout.control_step, model, problem.layout, problem.sim, problem.controller,
-        phenotype.controller, gains["kp"], gains["kd"], gains["torque_limit"]))
-    start = rollout._start(model, problem.layout, problem.sim, problem.controller,
-                           phenotype.controller, phenotype.initial)
+    step = jax.checkpoint(functools.partial(problem.episode.step, model, phenotype.controller))
+    start = problem.episode.start(model, phenotype.controller, phenotype.initial)
     root = problem.layout.root_body
     com_start_z = jax.lax.stop_gradient(start.data.subtree_com[root, 2])
 

@@ -144,7 +144,7 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     record = {k: [] for k in keys}
     push_time_s = np.inf if push is None else float(np.asarray(push.time_s))
     for _ in range(steps):
-        if data.time >= push_time_s:  # as `rollout.control_step`: before the controller reads
+        if data.time >= push_time_s:  # as `rollout.Episode.step`: before the controller reads
             data.qvel[layout.root_dof:layout.root_dof + 2] += np.asarray(push.velocity_m_s)
             push_time_s = np.inf
         state, torque = _policy(

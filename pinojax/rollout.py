@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
 
 import jax
 import jax.numpy as jnp
@@ -224,79 +223,93 @@ def read_step(model: mjx.Model, data: mjx.Data, layout: Layout, torque_integral,
         torque_integral_nms=torque_integral, energy_j=energy, power_max_w=power_max)
 
 
-def control_step(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
-                 params, kp: float, kd: float, torque_limit: float, carry: _Carry) -> _Carry:
-    """One controller update and `sim.control_every` physics steps, metrics included."""
-    # The named scopes label this step's kernels in a profile (experiments/profile_step.py).
-    data = carry.data
-    with jax.named_scope("push"):
-        due = ~carry.pushed & (data.time >= carry.push.time_s)
-        root = slice(layout.root_dof, layout.root_dof + 2)
-        data = data.replace(qvel=data.qvel.at[root].add(
-            jnp.where(due, carry.push.velocity_m_s, 0.0).astype(data.qvel.dtype)))
-    with jax.named_scope("controller"):
-        obs = observe(model, data, layout)
-        controller_state, targets = controller.step(params, carry.controller_state, obs,
-                                                    sim.control_dt_s)
-    with jax.named_scope("pd"):
-        torque = pd_torque(targets, obs.joint_angles_rad, obs.joint_velocities_rad_s, kp, kd,
-                           torque_limit)
-        data = data.replace(ctrl=torque)
+@dataclasses.dataclass(frozen=True, eq=False)
+class Episode:
+    """What is the same in every episode of a robot task: the bodies, joints and geoms the
+    rules read (`layout`), the setting (`sim`), the controller, and its servos' PD gains (kp
+    [N*m/rad], kd [N*m*s/rad], torque_limit [N*m]: one for all joints or one per joint).
 
-    def physics_step(_, state):
-        data, torque_integral, energy, power_max = state
-        data = mjx.step(model, data)
-        power = jnp.sum(jnp.abs(torque * data.qvel[layout.joint_dof]))
-        return (data, torque_integral + jnp.sum(jnp.abs(torque)) * sim.timestep_s,
-                energy + power * sim.timestep_s, jnp.maximum(power_max, power))
+    Its `step(model, params, carry) -> carry` is one control step of one robot, in MJX's own
+    shape (`mjx.step(model, data) -> data`): the model and the controller's parameters vary by
+    genome, everything here is fixed when the program is traced.
+    """
 
-    zero = jnp.zeros((), data.qpos.dtype)
-    data, torque_integral, energy, power_max = jax.lax.fori_loop(
-        0, sim.control_every, physics_step, (data, zero, zero, zero))
-    with jax.named_scope("metrics"):
-        reading = read_step(model, data, layout, torque_integral, energy, power_max)
-        return _Carry(data=data, controller_state=controller_state,
-                      tally=episode.account(jnp, carry.tally, reading, sim), push=carry.push,
-                      pushed=carry.pushed | due, chunk=carry.chunk)
+    layout: Layout
+    sim: SimConfig
+    controller: Controller
+    kp: object
+    kd: object
+    torque_limit: object
+
+    def start(self, model: mjx.Model, params, initial: InitialState,
+              push: Push | None = None) -> _Carry:
+        """The carry of an episode at t = 0 (unpushed unless `push` is given)."""
+        data = initial_data(model, self.layout, initial, self.sim.initial_penetration_m)
+        com = data.subtree_com[self.layout.root_body]
+        return _Carry(data=data, controller_state=self.controller.init(params),
+                      tally=episode.start(jnp, com, data.qpos.dtype),
+                      push=no_push(data.qpos.dtype) if push is None else push,
+                      pushed=jnp.array(False), chunk=jnp.array(0, jnp.int32))
+
+    def step(self, model: mjx.Model, params, carry: _Carry) -> _Carry:
+        """One controller update and `sim.control_every` physics steps, metrics included."""
+        layout, sim = self.layout, self.sim
+        # The named scopes label this step's kernels in a profile (experiments/profile_step.py).
+        data = carry.data
+        with jax.named_scope("push"):
+            due = ~carry.pushed & (data.time >= carry.push.time_s)
+            root = slice(layout.root_dof, layout.root_dof + 2)
+            data = data.replace(qvel=data.qvel.at[root].add(
+                jnp.where(due, carry.push.velocity_m_s, 0.0).astype(data.qvel.dtype)))
+        with jax.named_scope("controller"):
+            obs = observe(model, data, layout)
+            controller_state, targets = self.controller.step(params, carry.controller_state,
+                                                             obs, sim.control_dt_s)
+        with jax.named_scope("pd"):
+            torque = pd_torque(targets, obs.joint_angles_rad, obs.joint_velocities_rad_s,
+                               self.kp, self.kd, self.torque_limit)
+            data = data.replace(ctrl=torque)
+
+        def physics_step(_, state):
+            data, torque_integral, energy, power_max = state
+            data = mjx.step(model, data)
+            power = jnp.sum(jnp.abs(torque * data.qvel[layout.joint_dof]))
+            return (data, torque_integral + jnp.sum(jnp.abs(torque)) * sim.timestep_s,
+                    energy + power * sim.timestep_s, jnp.maximum(power_max, power))
+
+        zero = jnp.zeros((), data.qpos.dtype)
+        data, torque_integral, energy, power_max = jax.lax.fori_loop(
+            0, sim.control_every, physics_step, (data, zero, zero, zero))
+        with jax.named_scope("metrics"):
+            reading = read_step(model, data, layout, torque_integral, energy, power_max)
+            return _Carry(data=data, controller_state=controller_state,
+                          tally=episode.account(jnp, carry.tally, reading, sim),
+                          push=carry.push, pushed=carry.pushed | due, chunk=carry.chunk)
+
+    def chunk(self, model: mjx.Model, params, carry: _Carry) -> _Carry:
+        """`sim.control_steps_per_chunk` control steps of one robot."""
+        carry = jax.lax.fori_loop(0, self.sim.control_steps_per_chunk,
+                                  lambda _, c: self.step(model, params, c), carry)
+        return dataclasses.replace(carry, chunk=carry.chunk + 1)
+
+    def running(self, carry: _Carry) -> jax.Array:
+        """Whether the episode goes on: the robot is alive and the last chunk is not done."""
+        return carry.alive & (carry.chunk < self.sim.num_chunks)
 
 
-def _start(model, layout, sim, controller, params, initial, push=None) -> _Carry:
-    data = initial_data(model, layout, initial, sim.initial_penetration_m)
-    return _Carry(data=data, controller_state=controller.init(params),
-                  tally=episode.start(jnp, data.subtree_com[layout.root_body], data.qpos.dtype),
-                  push=no_push(data.qpos.dtype) if push is None else push,
-                  pushed=jnp.array(False), chunk=jnp.array(0, jnp.int32))
-
-
-def _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry) -> _Carry:
-    """`sim.control_steps_per_chunk` control steps of one robot."""
-    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
-                             torque_limit)
-    carry = jax.lax.fori_loop(0, sim.control_steps_per_chunk, lambda _, c: step(c), carry)
-    return dataclasses.replace(carry, chunk=carry.chunk + 1)
-
-
-def _running(sim: SimConfig, carry: _Carry) -> jax.Array:
-    return carry.alive & (carry.chunk < sim.num_chunks)
-
-
-def simulate(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
-             params, initial: InitialState, *, kp: float, kd: float,
-             torque_limit: float, push: Push | None = None) -> EpisodeMetrics:
+def simulate(spec: Episode, model: mjx.Model, params, initial: InitialState,
+             push: Push | None = None) -> EpisodeMetrics:
     """Roll out one genome's episode (pushed as `push` says, if given) and return its metrics
     (for a population, use `simulate_population`)."""
-    chunk = functools.partial(_chunk, model, layout, sim, controller, params, kp, kd,
-                              torque_limit)
     with jax.named_scope("rollout"):
-        carry = jax.lax.while_loop(functools.partial(_running, sim), chunk,
-                                   _start(model, layout, sim, controller, params, initial, push))
+        carry = jax.lax.while_loop(spec.running,
+                                   lambda c: spec.chunk(model, params, c),
+                                   spec.start(model, params, initial, push))
     return carry.metrics
 
 
-def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimConfig,
-                        controller: Controller, params, initial: InitialState, *, kp: float,
-                        kd: float, torque_limit: float,
-                        push: Push | None = None) -> EpisodeMetrics:
+def simulate_population(spec: Episode, models: mjx.Model, model_axes, params,
+                        initial: InitialState, push: Push | None = None) -> EpisodeMetrics:
     """Roll out a population's episodes together and return their metrics (P, ...).
 
     `models` and `model_axes` are what `morphology.build_models` returns (only the edited fields
@@ -307,24 +320,20 @@ def simulate_population(models: mjx.Model, model_axes, layout: Layout, sim: SimC
     tracing batches its body once rather than iterating to a fixpoint of batched carries,
     which makes compiling the generation step several seconds faster.
     """
-    def chunk_one(model, params, carry):
-        return _chunk(model, layout, sim, controller, params, kp, kd, torque_limit, carry)
-
     def chunk(batch, carry):
         models, params = batch
-        new = jax.vmap(chunk_one, in_axes=(model_axes, 0, 0))(models, params, carry)
-        running = _running(sim, carry)
+        new = jax.vmap(spec.chunk, in_axes=(model_axes, 0, 0))(models, params, carry)
+        running = spec.running(carry)
         return jax.tree_util.tree_map(
             lambda n, o: jnp.where(running.reshape(running.shape + (1,) * (n.ndim - 1)), n, o),
             new, carry)
 
-    start = jax.vmap(lambda m, p, i, k: _start(m, layout, sim, controller, p, i, k),
-                     in_axes=(model_axes, 0, 0, 0 if push is not None else None))(
+    start = jax.vmap(spec.start, in_axes=(model_axes, 0, 0, 0 if push is not None else None))(
         models, params, initial, push)
-    sizes = sim.compaction_sizes(start.alive.shape[0])
+    sizes = spec.sim.compaction_sizes(start.alive.shape[0])
     with jax.named_scope("rollout"):
-        carry = staged_while(functools.partial(_running, sim), chunk, (models, params), start,
-                             sizes, batch_axes=(model_axes, 0))
+        carry = staged_while(spec.running, chunk, (models, params), start, sizes,
+                             batch_axes=(model_axes, 0))
     return carry.metrics
 
 
@@ -360,8 +369,7 @@ def staged_while(running, body, batch, carry, sizes: tuple[int, ...], *, batch_a
     return jax.tree_util.tree_map(lambda x, r: x.at[index].set(r), carry, rows)
 
 
-def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Controller,
-               params, initial: InitialState, *, kp: float, kd: float, torque_limit: float,
+def trajectory(spec: Episode, model: mjx.Model, params, initial: InitialState,
                steps: int | None = None):
     """The full episode of one genome recorded after every control step, for plots and videos.
 
@@ -369,12 +377,11 @@ def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Con
     qpos, joint_angles_rad, foot_force_per_weight, alive); metrics are those `simulate` returns.
     The robot keeps being simulated after it stops, so a video shows the fall.
     """
-    steps = sim.control_steps if steps is None else steps
-    step = functools.partial(control_step, model, layout, sim, controller, params, kp, kd,
-                             torque_limit)
+    steps = spec.sim.control_steps if steps is None else steps
+    layout = spec.layout
 
     def body(carry, _):
-        carry = step(carry)
+        carry = spec.step(model, params, carry)
         obs = observe(model, carry.data, layout)
         return carry, {"time_s": carry.data.time, "qpos": carry.data.qpos,
                        "joint_angles_rad": obs.joint_angles_rad,
@@ -382,6 +389,5 @@ def trajectory(model: mjx.Model, layout: Layout, sim: SimConfig, controller: Con
                        "com_m": carry.data.subtree_com[layout.root_body],
                        "alive": carry.alive}
 
-    carry, record = jax.lax.scan(body, _start(model, layout, sim, controller, params, initial),
-                                 None, length=steps)
+    carry, record = jax.lax.scan(body, spec.start(model, params, initial), None, length=steps)
     return record, carry.metrics

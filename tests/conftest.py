@@ -107,8 +107,8 @@ def build_models(model, index, lengths):
 @pytest.fixture(scope="session")
 def trajectory_fn(biped):
     """jit(model, params, initial) -> (record, metrics) over 1 s at 1 ms, compiled once."""
-    return jax.jit(lambda m, p, i: rollout.trajectory(
-        m, biped["layout"], PHYSICS_SIM, biped["controller"], p, i, **biped["pd"]))
+    spec = rollout.Episode(biped["layout"], PHYSICS_SIM, biped["controller"], **biped["pd"])
+    return jax.jit(lambda m, p, i: rollout.trajectory(spec, m, p, i))
 
 
 @pytest.fixture(scope="session")

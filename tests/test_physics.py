@@ -85,11 +85,11 @@ def batches(biped, nominal_mjx):
     push = rollout.Push(time_s=jnp.array([jnp.inf] * 4 + [PUSH_TIME_S]),
                         velocity_m_s=jnp.array([[0.0, 0.0]] * 4 + [[0.0, 1.5]]))
     initial, sim = rollout.InitialState(joints, velocity), PHYSICS_SIM
+    spec = rollout.Episode(biped["layout"], sim, biped["controller"], **biped["pd"])
     population = jax.jit(lambda m, p, i, k: rollout.simulate_population(
-        m, in_axes, biped["layout"], sim, biped["controller"], p, i, push=k, **biped["pd"]))
-    one_by_one = jax.jit(jax.vmap(lambda m, p, i, k: rollout.simulate(
-        m, biped["layout"], sim, biped["controller"], p, i, push=k, **biped["pd"]),
-        in_axes=(in_axes, 0, 0, 0)))
+        spec, m, in_axes, p, i, k))
+    one_by_one = jax.jit(jax.vmap(lambda m, p, i, k: rollout.simulate(spec, m, p, i, k),
+                                  in_axes=(in_axes, 0, 0, 0)))
     return (population(models, params, initial, push), one_by_one(models, params, initial, push))
 
 

@@ -56,14 +56,14 @@ def flight(problem):
     def run(qpos, qvel, gravity, damping, kp, kd, limit):
         model = problem.model.replace(opt=problem.model.opt.replace(gravity=gravity),
                                       dof_damping=damping)
-        carry = rollout._start(model, layout, sim, controller, params, initial)
+        spec = rollout.Episode(layout, sim, controller, kp, kd, limit)
+        carry = spec.start(model, params, initial)
         start = carry.data.qpos
         carry = dataclasses.replace(carry, data=mjx.forward(model, carry.data.replace(
             qpos=qpos, qvel=qvel)))
 
         def step(carry, _):
-            carry = rollout.control_step(model, layout, sim, controller, params, kp, kd, limit,
-                                         carry)
+            carry = spec.step(model, params, carry)
             return carry, carry.data.qpos
 
         carry, trajectory = jax.lax.scan(step, carry, None, length=STEPS)

@@ -133,9 +133,8 @@ class RobotProblem:
         models, in_axes, params, initial = self.population_inputs(
             population.astype(self.dtype), conditions)
         push = conditions.push if isinstance(conditions, Perturbation) else conditions
-        metrics = rollout.simulate_population(models, in_axes, self.layout, self.sim,
-                                              self.controller, params, initial, push=push,
-                                              **self.pd_gains)
+        metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
+                                              push)
         metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)
         if episodes > 1:
             metrics = jax.tree_util.tree_map(
@@ -180,6 +179,11 @@ class RobotProblem:
         """What shapes the traced generation step beyond the fingerprint (`program_cache`)."""
         return {"sim": dataclasses.asdict(self.sim)}
 
+    @functools.cached_property
+    def episode(self) -> rollout.Episode:
+        """The static description of this problem's episodes (`rollout.Episode`)."""
+        return rollout.Episode(self.layout, self.sim, self.controller, **self.pd_gains)
+
     # -- one genome: its recorded episode and its replays ----------------------------------------
 
     @functools.cached_property
@@ -199,8 +203,7 @@ class RobotProblem:
     def trajectory(self, genes: jax.Array, steps: int | None = None):
         """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""
         model, params, initial = self.genome_inputs(genes.astype(self.dtype))
-        return rollout.trajectory(model, self.layout, self.sim, self.controller, params,
-                                  initial, steps=steps, **self.pd_gains)
+        return rollout.trajectory(self.episode, model, params, initial, steps=steps)
 
     @property
     def replays(self) -> tuple[str, ...]:

@@ -90,10 +90,12 @@ class PinoControllerProblem(RobotProblem):
 
     @property
     def pd_gains(self) -> dict:
+        """The servos' gains, one per joint, as NumPy arrays of the model's dtype (constants
+        of every program that reads them)."""
         spec, dtype = self.robot.spec, self.dtype
         kp, kd = spec.pd_gains()
-        return dict(kp=jnp.asarray(kp, dtype), kd=jnp.asarray(kd, dtype),
-                    torque_limit=jnp.asarray(spec.torque_limits_nm(), dtype))
+        return dict(kp=np.asarray(kp, dtype), kd=np.asarray(kd, dtype),
+                    torque_limit=np.asarray(spec.torque_limits_nm(), dtype))
 
     def decode(self, genes) -> sinusoid.SinusoidParams:
         """Eq. 1's parameters of the ten walking joints of one genome (G,)."""
