@@ -252,7 +252,7 @@ def test_leaves_that_cannot_be_saved_are_rejected(tmp_path):
 
 
 def test_a_long_tensorstore_error_keeps_the_operating_systems_reason():
-    from pinojax.io.checkpoint import _brief
+    from pinojax.io.orbax_quiet import brief as _brief
 
     text = ('RESOURCE_EXHAUSTED: Error writing "x/0" in OCDBT database at local file '
             f'"/tmp/{"d" * 120}/run/checkpoints/0.orbax-checkpoint-tmp/state/ocdbt.process_0/": '
