@@ -2,13 +2,17 @@
 does to it: a survey for the comparison's angular-velocity criterion.
 
     python experiments/pino_turning.py runs/pino_s4 --json turning.json
+    python experiments/pino_turning.py experiments/results/cpu-2026-12-20/pino_s03 \
+        --variant-seed all --starts 20 --perturbation-seed 0 --json turning.json
 
-For the run's final population, each seed's best and the hand-designed gait, over 8
-perturbed starts of the comparison (a 0.1 m/s push at a random time and direction, floor
-friction 0.5-1.5x; seed 1): falls, walks, the upper-body angular-velocity integral [rad] and
-its mean per second alive [rad/s], forward distance [m], head tilt [deg], pino_walk. Then
-variants of one seed's best (`--variant-seed`, default 3) with the frequency set to 2.6, 2.2
-and 1.9 Hz and the sway amplitude halved, over the same starts and unpushed.
+For the run's final population (when the folder has one), each seed's best and the
+hand-designed gait, over 8 perturbed starts (a 0.1 m/s push at a random time and direction,
+floor friction 0.5-1.5x; perturbation seed 1): falls, walks, the upper-body angular-velocity
+integral [rad] and its mean per second alive [rad/s], forward distance [m], head tilt [deg],
+pino_walk. Then variants of one seed's best (`--variant-seed`, default 3, or `all`) with the
+frequency set to 2.6, 2.2 and 1.9 Hz and the sway amplitude halved, over the same starts and
+unpushed. The folder is a run (seeds/seed-<k>/genome.json) or an export (seed-<k>/); with
+`--starts 20 --perturbation-seed 0` the starts are the comparison's.
 """
 
 from __future__ import annotations
@@ -76,21 +80,34 @@ def variants(problem, genes, frequencies=(None, 2.6, 2.2, 1.9), sways=(1.0, 0.5)
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
-    parser.add_argument("--variant-seed", type=int, default=3)
+    parser.add_argument("--variant-seed", default="3",
+                        help="the seed whose best is varied, or 'all'")
+    parser.add_argument("--starts", type=int, default=STARTS)
+    parser.add_argument("--perturbation-seed", type=int, default=1)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     config = RunConfig.load(args.run)
     problem = problems.make(config)
-    population = np.asarray(json.loads((args.run / "population.json").read_text())["genes"])
-    seeds = sorted(args.run.glob("seeds/seed-*/genome.json"))
+    pop_file = args.run / "population.json"
+    population = (np.asarray(json.loads(pop_file.read_text())["genes"]) if pop_file.is_file()
+                  else np.zeros((0, problem.genome.size)))
+    seeds = (sorted(args.run.glob("seeds/seed-*/genome.json"))
+             or sorted(args.run.glob("seed-*/genome.json")))
     bests = [np.asarray(json.loads(p.read_text())["genes"]) for p in seeds]
     hand = problem.encode_gait(pc.hand_designed_gait())
-    perturbation = problem.perturbations(jax.random.key(1), STARTS, 0.1)
+    perturbation = problem.perturbations(jax.random.key(args.perturbation_seed), args.starts,
+                                         0.1)
     labels = (["population"] * len(population) + [p.parent.name for p in seeds]
               + ["hand-designed"])
     genomes = np.concatenate([population, np.stack(bests), hand[None]])
     m = _evaluate(problem, genomes, perturbation)
-    names, candidates = variants(problem, bests[args.variant_seed])
+    varied = range(len(bests)) if args.variant_seed == "all" else [int(args.variant_seed)]
+    names, candidates = [], []
+    for k in varied:
+        labels_k, genomes_k = variants(problem, bests[k])
+        names += [f"{seeds[k].parent.name} {label}" for label in labels_k]
+        candidates.append(genomes_k)
+    candidates = np.concatenate(candidates)
     names.append("hand-designed")
     candidates = np.concatenate([candidates, hand[None]])
     v = _evaluate(problem, candidates, perturbation)
@@ -112,7 +129,8 @@ def main(argv=None) -> int:
               + (f" | unpushed: turning {row['unpushed_turning_rad']:.2f} rad, forward "
                  f"{row['unpushed_forward_m']:.2f} m" if table is v else ""))
     if args.json:
-        args.json.write_text(json.dumps({"run": str(args.run), "starts": STARTS,
+        args.json.write_text(json.dumps({"run": str(args.run), "starts": args.starts,
+                                         "perturbation_seed": args.perturbation_seed,
                                          "push_m_s": 0.1, "rows": rows}, indent=1))
     return 0
 

@@ -153,10 +153,38 @@ def pino_steady(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     return pino_walk(m, sim) - STEADY_POINTS_PER_RAD * m.angular_velocity_integral_rad
 
 
+#: The upper body's mean turning rate at which `pino_smooth` credits a walked second nothing.
+SMOOTH_RATE_ZERO_RAD_S = 1.0
+
+
+def turning_rate_rad_s(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """Eq. 13's integral per second alive: the upper body's mean angular speed [rad/s]."""
+    return m.angular_velocity_integral_rad / jnp.maximum(m.time_alive_s, sim.timestep_s)
+
+
+def pino_smooth(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
+    """Eq. 2 with each walked second worth less the more the upper body turns:
+
+        pino_walk - 5 x t_walk x min(rate / 1 rad/s, 1)
+
+    rate: `turning_rate_rad_s`, the mean |upper-body angular velocity| while alive. A walked
+    second earns eq. 2's 5 points at no turning, 2 at 0.6 rad/s (the evolved 3-Hz walkers),
+    none at 1 rad/s and above (the hand-designed march turns 0.94). Why not `pino_steady`'s
+    points per radian: the integral grows with the time alive, so a penalty on it costs a
+    walker more for every second it stays up, and a robot that stands until the stall rule
+    stops it pays almost nothing; here turning only discounts the credit for walking, so
+    walking still beats standing at any rate below 1 rad/s, and a walk that turns less
+    wins by up to 5 points a second.
+    """
+    rate = jnp.minimum(turning_rate_rad_s(m, sim) / SMOOTH_RATE_ZERO_RAD_S, 1.0)
+    return pino_walk(m, sim) - 5.0 * time_walked_s(m, sim) * rate
+
+
 REGISTRY: dict[str, Callable[[EpisodeMetrics, SimConfig], jax.Array]] = {
     "walk": walk, "walk_on": walk_on, "walk_distance": walk_distance, "distance": distance, "movability": distance,
     "forward": forward, "efficiency": efficiency,
     "stability": stability, "pino": pino, "pino_walk": pino_walk, "pino_steady": pino_steady,
+    "pino_smooth": pino_smooth,
 }
 
 

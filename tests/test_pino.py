@@ -465,3 +465,28 @@ def test_experiment_a_owns_its_ten_second_episode_on_both_command_lines(tmp_path
         assert cli.parse_coevolve(flags).config.sim.episode_s == 10.0
     with pytest.raises(script.UsageError, match="unknown preset"):
         script.run_flags(["--preset", "fast"])
+
+
+def test_pino_smooth_discounts_each_walked_second_by_the_turning_rate():
+    """pino_smooth = pino_walk - 5 x t_walk x min(rate / 1 rad/s, 1): a 10-s walker turning
+    6 rad (0.6 rad/s) keeps 2 of each walked second's 5 points, one turning 4 rad keeps 3, so
+    it wins by 10; one turning 12 rad (above 1 rad/s) keeps none; a robot that stands still
+    pays nothing, and every one of these walkers still beats it."""
+    def walker(turned_rad):
+        return _metrics(foot_lift_max_m=0.01, power_max_w=20.0, energy_j=30.0,
+                        tilt_max_deg=5.0, time_alive_s=10.0, time_upright_s=10.0,
+                        com_upright_m=[1.5, 0, 0], steps=40,
+                        angular_velocity_integral_rad=turned_rad)
+
+    base = float(objectives.pino_walk(walker(6.0), TEN_S))
+    assert float(objectives.turning_rate_rad_s(walker(6.0), TEN_S)) == pytest.approx(0.6)
+    assert float(objectives.pino_smooth(walker(6.0), TEN_S)) == pytest.approx(base - 30.0,
+                                                                               abs=1e-4)
+    assert float(objectives.pino_smooth(walker(4.0), TEN_S)) == pytest.approx(base - 20.0,
+                                                                               abs=1e-4)
+    assert float(objectives.pino_smooth(walker(12.0), TEN_S)) == pytest.approx(base - 50.0,
+                                                                                abs=1e-4)
+    stand = _metrics(time_alive_s=2.5, time_upright_s=2.5, angular_velocity_integral_rad=0.2)
+    assert float(objectives.pino_smooth(stand, TEN_S)) == pytest.approx(
+        float(objectives.pino_walk(stand, TEN_S)), abs=1e-6)
+    assert objectives.pino_smooth(walker(6.0), TEN_S) > objectives.pino_smooth(stand, TEN_S)
