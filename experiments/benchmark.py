@@ -258,24 +258,27 @@ def evolved_population(genes: np.ndarray, population_size: int, spec: biped10.Bi
 
 @dataclasses.dataclass(frozen=True)
 class Setup:
-    """The nominal robot, compiled once for every size."""
+    """The co-evolution task under the benchmark's setting (its robot, layout, morphology
+    index, controller and `rollout.Episode`), and the nominal MJX model the population's
+    bodies are edits of: the task's own, or one with MuJoCo's sensor stage on."""
 
-    mj_model: mujoco.MjModel
+    problem: coevolution.CoevolutionProblem
     model: mjx.Model
-    layout: Layout
-    index: object
-    controller: object
-    spec: biped10.Biped10Spec
+
+    @property
+    def layout(self) -> Layout:
+        return self.problem.layout
+
+    @property
+    def spec(self) -> biped10.Biped10Spec:
+        return self.problem.robot.spec
 
 
 def make_setup(sim: SimConfig, sensor_stage: bool = False) -> Setup:
-    mj_model = BIPED10.compile()
-    layout = Layout.from_model(BIPED10, mj_model)
-    model = rollout.configure(mj_model, sim, sensor_stage=sensor_stage)
-    return Setup(mj_model=mj_model, model=model, layout=layout,
-                 index=BIPED10.morphology_index(mj_model),
-                 controller=cpg_walker.make(layout.joint_low, layout.joint_high),
-                 spec=BIPED10.spec)
+    problem = coevolution.problem_for(sim)
+    model = (rollout.configure(problem.mj_model, sim, sensor_stage=True) if sensor_stage
+             else problem.model)
+    return Setup(problem=problem, model=model)
 
 
 def build_models(setup: Setup, lengths: jax.Array):
@@ -285,9 +288,10 @@ def build_models(setup: Setup, lengths: jax.Array):
     returned through jit, which would turn its zeros into arrays.
     """
     static = {}
+    problem = setup.problem
 
     def build(lengths):
-        edit = functools.partial(BIPED10.edit_fields, setup.model, setup.index)
+        edit = functools.partial(problem.robot.edit_fields, setup.model, problem.index)
         models, static["in_axes"] = morphology.build_models(setup.model, edit, lengths)
         return models
 
@@ -295,14 +299,11 @@ def build_models(setup: Setup, lengths: jax.Array):
     return models, static["in_axes"]
 
 
-def make_evaluate(setup: Setup, sim: SimConfig, in_axes):
-    """`(models, params, initial) -> EpisodeMetrics (P,)`: the population's batched rollout."""
-    spec = setup.spec
-    episode = rollout.Episode(setup.layout, sim, setup.controller, kp=spec.kp_nm_per_rad,
-                              kd=spec.kd_nms_per_rad, torque_limit=spec.torque_limit_nm)
-
+def make_evaluate(setup: Setup, in_axes):
+    """`(models, params, initial) -> EpisodeMetrics (P,)`: the task's batched rollout."""
     def evaluate(models, params, initial):
-        return rollout.simulate_population(episode, models, in_axes, params, initial)
+        return rollout.simulate_population(setup.problem.episode, models, in_axes, params,
+                                           initial)
 
     return evaluate
 
@@ -337,7 +338,7 @@ def benchmark_mjx(setup: Setup, config: BenchmarkConfig, population_size: int, l
     models, params, initial = _shard(models, in_axes, params, initial, mesh)
 
     # Compile.
-    evaluate = jax.jit(make_evaluate(setup, sim, in_axes))
+    evaluate = jax.jit(make_evaluate(setup, in_axes))
     start = time.perf_counter()
     compiled = evaluate.lower(models, params, initial).compile()
     compile_s = time.perf_counter() - start
@@ -381,7 +382,7 @@ def benchmark_native(setup: Setup, config: BenchmarkConfig, population_size: int
 
     # Models: the first few morphologies, compiled from MJCF, cycled over the population.
     distinct = min(population_size, NATIVE_MORPHOLOGIES)
-    compiled = [rollout.with_options(BIPED10.compile(lengths[k]), sim)
+    compiled = [rollout.with_options(setup.problem.robot.compile(lengths[k]), sim)
                 for k in range(distinct)]
     models = [compiled[i % distinct] for i in range(population_size)]
 

@@ -267,7 +267,7 @@ def main(argv=None) -> dict:
     initial = benchmark.random_initial(key_initial, args.pop, setup.layout)
     models, in_axes = benchmark.build_models(setup, lengths)
 
-    evaluate = jax.jit(benchmark.make_evaluate(setup, sim, in_axes))
+    evaluate = jax.jit(benchmark.make_evaluate(setup, in_axes))
     start = time.perf_counter()
     with labelled_mjx_stages():
         compiled = evaluate.lower(models, params, initial).compile()
