@@ -1,5 +1,5 @@
-"""Evolved bipeds in the C engine under conditions they were not evolved on: a longer episode and
-pushes from four directions.
+"""Evolved bipeds in the C engine under conditions they were not evolved on: a longer episode,
+pushes from four directions and, when asked, slopes.
 
     python experiments/robustness.py experiments/results/walkers --json robust.json
     python experiments/robustness.py OUT_A OUT_B --problem coevolution coevolution_paper_body
@@ -8,7 +8,9 @@ Each folder holds seed-<k>/ with genome.json and robot.xml (as experiments/walke
 them). Every genome is replayed in the C engine (float64) on its robot.xml, with the settings
 recorded there (the defaults where it records none) and an episode of --episode-s: once unpushed, and once for each push, which
 changes the root's horizontal velocity by --push-m-s at --push-at-s towards +x (forward), -x,
-+y (left) and -y. An episode *survives* when it runs to its end without a fall, stall or
++y (left) and -y; with --slope-deg A also unpushed on a floor descending along +x by A
+(downhill) and by -A (uphill), simulated as gravity tilted by that angle (`rollout.slope_gravity`,
+as the evolution's `--slope-max-deg` conditions). An episode *survives* when it runs to its end without a fall, stall or
 divergence; it *walks* as `pinojax.gait.walks` says. The table gives, per folder and condition,
 the share of seeds that survive and walk and the forward distance (mean +- std over seeds);
 --json writes every episode.
@@ -25,19 +27,22 @@ from pathlib import Path
 
 import numpy as np
 
-CONDITIONS = {"unpushed": None, "push +x": (1.0, 0.0), "push -x": (-1.0, 0.0),
-              "push +y": (0.0, 1.0), "push -y": (0.0, -1.0)}
+#: Each condition's push direction (None: unpushed) and slope sign (times --slope-deg).
+CONDITIONS = {"unpushed": (None, 0), "push +x": ((1.0, 0.0), 0), "push -x": ((-1.0, 0.0), 0),
+              "push +y": ((0.0, 1.0), 0), "push -y": ((0.0, -1.0), 0),
+              "downhill": (None, 1), "uphill": (None, -1)}
+SLOPED = ("downhill", "uphill")
 
 
 def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
-    size m/s, push time s) -> its row."""
+    size m/s, push time s, slope deg) -> its row."""
     from pinojax import gait, problems
     from pinojax.config import RunConfig, SimConfig
     from pinojax.io import mjcf
     from pinojax.rollout import Push
 
-    folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s = job
+    folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg = job
     genome = json.loads((seed_dir / "genome.json").read_text())
     model = mjcf.load_model(seed_dir / "robot.xml")
     try:
@@ -46,11 +51,12 @@ def episode(job: tuple) -> dict:
         sim = SimConfig()
     sim = dataclasses.replace(sim, episode_s=episode_s)
     problem = problems.make(RunConfig(sim=sim, problem=problem_name))
-    direction = CONDITIONS[condition]
+    direction, slope_sign = CONDITIONS[condition]
     push = None if direction is None else Push(
         time_s=np.float64(push_at_s), velocity_m_s=push_m_s * np.asarray(direction))
     _, tally = problem.native_episode(np.asarray(genome["genes"]), mj_model=model,
-                                      until_stopped=True, push=push)
+                                      until_stopped=True, push=push,
+                                      slope_rad=float(np.deg2rad(slope_sign * slope_deg)))
     m = tally.metrics
     survived = not (bool(m.fell) or bool(m.stalled) or bool(m.diverged))
     return {"folder": str(folder), "seed": seed_dir.name, "condition": condition,
@@ -72,7 +78,7 @@ def table(rows: list[dict]) -> str:
             lines.append(f"| {folder} | {condition} | {len(group)} | "
                          f"{sum(r['survived'] for r in group)} | {sum(r['walks'] for r in group)} "
                          f"| {forward.mean():.3f} +- {forward.std():.3f} |")
-        pushed = [r for r in rows if r["folder"] == folder and r["condition"] != "unpushed"]
+        pushed = [r for r in rows if r["folder"] == folder and r["condition"].startswith("push")]
         if pushed:
             lines.append(f"| {folder} | all pushes | {len(pushed)} | "
                          f"{sum(r['survived'] for r in pushed)} | "
@@ -90,6 +96,8 @@ def main(argv=None) -> int:
     parser.add_argument("--episode-s", type=float, default=15.0)
     parser.add_argument("--push-m-s", type=float, default=0.04)
     parser.add_argument("--push-at-s", type=float, default=2.5)
+    parser.add_argument("--slope-deg", type=float, default=0.0,
+                        help="also walk downhill and uphill at this slope [deg] (0: flat only)")
     parser.add_argument("--workers", type=int, default=2, help="processes (1: this one)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
@@ -97,14 +105,17 @@ def main(argv=None) -> int:
         parser.error("--problem takes one name, or one per folder")
     if not (args.episode_s > 0 and args.push_m_s >= 0 and 0 <= args.push_at_s < args.episode_s):
         parser.error("need --episode-s > 0, --push-m-s >= 0 and 0 <= --push-at-s < --episode-s")
+    if not 0 <= args.slope_deg <= 45:
+        parser.error(f"--slope-deg must be in [0, 45], got {args.slope_deg}")
+    conditions = [c for c in CONDITIONS if args.slope_deg or c not in SLOPED]
     names = args.problem * len(args.folders) if len(args.problem) == 1 else args.problem
     jobs = []
     for folder, name in zip(args.folders, names):
         seeds = sorted(folder.glob("seed-*/genome.json"))
         if not seeds:
             parser.error(f"{folder} holds no seed-<k>/genome.json")
-        jobs += [(folder, s.parent, name, c, args.episode_s, args.push_m_s, args.push_at_s)
-                 for s in seeds for c in CONDITIONS]
+        jobs += [(folder, s.parent, name, c, args.episode_s, args.push_m_s, args.push_at_s,
+                  args.slope_deg) for s in seeds for c in conditions]
     if args.workers < 1:
         parser.error("--workers must be at least 1")
     rows = []
@@ -122,7 +133,8 @@ def main(argv=None) -> int:
     print(text)
     if args.json:
         args.json.write_text(json.dumps({"episode_s": args.episode_s, "push_m_s": args.push_m_s,
-                                         "push_at_s": args.push_at_s, "rows": rows,
+                                         "push_at_s": args.push_at_s,
+                                         "slope_deg": args.slope_deg, "rows": rows,
                                          "table": text}, indent=2))
     return 0
 

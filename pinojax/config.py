@@ -113,6 +113,16 @@ class SimConfig:
     varies it; the co-evolution problem does not (it refuses another range)."""
     friction_scale_max: float = 1.0
     """The largest factor on the floor friction during evolution (see friction_scale_min)."""
+    slope_max_deg: float = 0.0
+    """During evolution every robot walks on a floor that descends along +x (the walking
+    direction) by a uniform random angle between -this and this [deg] (negative: uphill),
+    simulated as gravity tilted by that angle about the lateral axis, which on a rigid plane
+    is the same physics (distances are then measured along the floor). 0: flat."""
+    conditions_seed: int = -1
+    """>= 0: every generation is evaluated under one fixed set of conditions (the pushes,
+    frictions and slopes above, `episodes_per_genome` of them), drawn from this seed: the same
+    for every genome, every generation and after a resume (a robustness set). -1: a new draw
+    of the conditions each generation."""
     episodes_per_genome: int = 1
     """During evolution each genome is simulated this many times a generation, under as many
     draws of the conditions above (a push, a floor friction), the same draws for every genome
@@ -152,11 +162,11 @@ class SimConfig:
 
     def fingerprint(self) -> dict:
         """The settings a checkpoint must share to be resumed: all but `compaction`, which
-        changes how the rollout is batched, not the episode, and those of `_ADDED_LATER` at
+        changes how the rollout is batched, not the episode, and those of `ADDED_LATER` at
         their default (so folders saved before they existed still resume)."""
         out = dataclasses.asdict(self)
         del out["compaction"]
-        for name in _ADDED_LATER:
+        for name in ADDED_LATER:
             if out[name] == _SIM_DEFAULTS[name]:
                 del out[name]
         return out
@@ -191,8 +201,8 @@ class SimConfig:
 
 
 #: SimConfig fields added after run folders had been saved without them.
-_ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
-                "episodes_per_genome")
+ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
+                "episodes_per_genome", "slope_max_deg", "conditions_seed")
 _SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
 
 SIM_RANGES = {
@@ -208,6 +218,7 @@ SIM_RANGES = {
     "push_latest_fraction": (0.0, 1.0), "walk_pace_m_s": (1e-6, 100.0),
     "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
     "friction_scale_max": (0.01, 100.0), "episodes_per_genome": (1, 10**4),
+    "slope_max_deg": (0.0, 45.0), "conditions_seed": (-1, 2**31 - 1),
 }
 """The closed range every numeric SimConfig field must lie in (finite, physically sane, and
 countable by the rollout's int32 counters)."""

@@ -19,7 +19,7 @@ from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import trunk_pitch_roll, with_options
+from pinojax.rollout import slope_gravity, trunk_pitch_roll, with_options
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
@@ -121,7 +121,8 @@ def native_summary(tally: episode.Tally, sim: SimConfig) -> dict:
 def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
                    controller: Controller, params, joint_angles_rad, root_velocity_m_s, *,
                    kp: float, kd: float, torque_limit: float, steps: int | None = None,
-                   until_stopped: bool = False, push=None):
+                   until_stopped: bool = False, push=None, slope_rad: float = 0.0,
+                   friction_scale: float = 1.0):
     """`native_trajectory` plus the episode's tally: (record of (T, ...) arrays,
     `pinojax.episode.Tally` whose `metrics` are the episode's).
 
@@ -131,9 +132,15 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     freeze when it stops. With `until_stopped` the episode ends when the robot stops, as
     `rollout.simulate` does (the metrics are the same, the record shorter). `push` (a
     `rollout.Push` of one robot, NumPy or JAX) changes the root's horizontal velocity at the
-    first control step at or after its time, as in the rollout.
+    first control step at or after its time, as in the rollout. `slope_rad` tilts gravity as
+    a floor descending along +x by that angle would (`rollout.slope_gravity`), and
+    `friction_scale` scales every geom's sliding friction, as the evolution's conditions do.
     """
-    model = with_options(mj_model, sim)
+    model = with_options(mj_model, sim)  # a copy: the caller's model is left as it was
+    if slope_rad:
+        model.opt.gravity[:] = slope_gravity(np, model.opt.gravity.copy(), slope_rad)
+    if friction_scale != 1.0:
+        model.geom_friction[:, 0] *= friction_scale
     data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
                                 sim.initial_penetration_m)
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]

@@ -71,6 +71,32 @@ def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_f
     assert ours[0, 2] - ours[-1, 2] > 0.03
 
 
+def test_a_slope_is_replayed_as_simulated_and_tips_a_standing_robot_downhill(
+        biped, nominal_mjx, trajectory_fn):
+    """On a floor descending 8 deg along +x (gravity tilted, `rollout.slope_gravity`) the MJX
+    episode and the C engine's replay under the same slope agree as on the flat floor, and the
+    held posture, which stands on the flat floor, tips forward: its centre of mass moves
+    downhill by centimetres in 0.5 s."""
+    slope = np.deg2rad(8.0)
+    edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
+    tilted = edited.tree_replace(
+        {"opt.gravity": rollout.slope_gravity(jnp, edited.opt.gravity, slope)})
+    np.testing.assert_allclose(np.asarray(tilted.opt.gravity),
+                               9.81 * np.array([np.sin(slope), 0.0, -np.cos(slope)]), rtol=1e-12)
+    params = controller_params(0, 0, 0, 0)
+    initial = rollout.InitialState(jnp.zeros(10), jnp.zeros(2))
+    record, _ = trajectory_fn(tilted, params, initial)
+    native, _ = replay.native_episode(
+        BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
+        np.zeros(10), np.zeros(2), steps=500, slope_rad=slope, **biped["pd"])
+    ours = np.asarray(record["qpos"])[:500]
+    assert np.max(np.abs(ours - native["qpos"])) <= 1e-6
+    flat, _ = records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, np.zeros(10),
+                                     [0.0, 0.0], steps=500)
+    downhill = record["com_m"][499, 0] - record["com_m"][0, 0]
+    assert downhill - (flat["com_m"][499, 0] - flat["com_m"][0, 0]) > 0.01, downhill
+
+
 @pytest.fixture(scope="module")
 def batches(biped, nominal_mjx):
     """Five robots: standing, pushed over at the start, NaN start, walking gait, standing and

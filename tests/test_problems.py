@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pinojax import cli, problems
-from pinojax.config import RunConfig, SimConfig
+from pinojax.config import ADDED_LATER, RunConfig, SimConfig
 from pinojax.io import mjcf
 from pinojax.robots import BIPED10
 
@@ -193,6 +193,17 @@ def test_every_simulation_setting_reaches_config_json_and_robot_xml(tmp_path):
     model = mujoco.MjModel.from_xml_string(mjcf.with_settings(BIPED10.mjcf(None, BIPED10.spec),
                                                               Extended()))
     assert float(model.numeric("pinojax/sim/new_setting_m").data[0]) == 0.25
+
+    # A robot.xml written before a setting of ADDED_LATER existed reads it as its default;
+    # one missing any other setting is not a pinojax robot.xml
+    def without(xml, field):
+        return "\n".join(line for line in xml.splitlines() if f"pinojax/sim/{field}\"" not in line)
+
+    older = without(xml, "slope_max_deg")
+    assert "slope_max_deg" not in older and "slope_max_deg" in ADDED_LATER
+    assert mjcf.read_settings(mujoco.MjModel.from_xml_string(older)) == sim
+    with pytest.raises(KeyError):
+        mjcf.read_settings(mujoco.MjModel.from_xml_string(without(xml, "episode_s")))
 
 
 def test_a_robot_whose_body_changed_has_another_fingerprint():

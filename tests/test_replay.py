@@ -1,4 +1,4 @@
-"""The C engine's replay under the rollout's conditions: a push."""
+"""The C engine's replay under the rollout's conditions: a push, a slope."""
 
 import json
 from pathlib import Path
@@ -49,15 +49,19 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
     walkers = WALKER.parent
     out = tmp_path / "robust.json"
     assert robustness.main([str(walkers), "--episode-s", "0.1", "--push-at-s", "0.05",
-                            "--push-m-s", "0.3", "--workers", "1", "--json", str(out)]) == 0
+                            "--push-m-s", "0.3", "--slope-deg", "10", "--workers", "1",
+                            "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     seeds = len(list(walkers.glob("seed-*/genome.json")))
-    assert len(report["rows"]) == seeds * 5
+    assert len(report["rows"]) == seeds * 7
     rows = {(r["seed"], r["condition"]): r for r in report["rows"]}
-    # A push forward carries the robot farther than no push in the same 0.1 s, one back less.
+    # A push forward carries the robot farther than no push in the same 0.1 s, one back less;
+    # so does a floor that descends along +x, and one that rises.
     for seed in {r["seed"] for r in report["rows"]}:
         assert (rows[seed, "push +x"]["forward_m"] > rows[seed, "unpushed"]["forward_m"]
                 > rows[seed, "push -x"]["forward_m"])
+        assert (rows[seed, "downhill"]["forward_m"] > rows[seed, "unpushed"]["forward_m"]
+                > rows[seed, "uphill"]["forward_m"])
     assert "| all pushes |" in capsys.readouterr().out
     with pytest.raises(SystemExit) as stop:
         robustness.main([str(walkers), "--push-at-s", "20"])

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import mujoco
 
-from pinojax.config import MJCF_INTEGRATORS, SimConfig
+from pinojax.config import ADDED_LATER, MJCF_INTEGRATORS, SimConfig
 
 PREFIX = "pinojax/sim/"
 
@@ -48,10 +48,15 @@ def with_settings(xml: str, sim: SimConfig) -> str:
 
 
 def read_settings(mj_model) -> SimConfig:
-    """The SimConfig recorded in a model compiled from `with_settings`' MJCF."""
+    """The SimConfig recorded in a model compiled from `with_settings`' MJCF. A setting added
+    to SimConfig after the file was written (`config.ADDED_LATER`) reads as its default; any
+    other missing one is a KeyError."""
     values = {}
     for field, kind in typing.get_type_hints(SimConfig).items():
         name = PREFIX + field
+        if field in ADDED_LATER and mujoco.mj_name2id(
+                mj_model, mujoco.mjtObj.mjOBJ_NUMERIC, name) < 0:
+            continue
         if kind is str:
             index = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_TEXT, name)
             start = mj_model.text_adr[index]

@@ -39,10 +39,12 @@ from pinojax.robots import Layout, Robot
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class Perturbation:
-    """The conditions of N episodes (a leading (N,) axis): a push and a floor friction."""
+    """The conditions of N episodes (a leading (N,) axis): a push, a floor friction and, where
+    `SimConfig.slope_max_deg` is set, a slope."""
 
     push: rollout.Push            # (N,) pushes
     friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
+    slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
 
 
 def scaled_friction(model, scale):
@@ -51,6 +53,16 @@ def scaled_friction(model, scale):
         [scale, jnp.ones_like(scale), jnp.ones_like(scale)], axis=-1)[:, None, :]
     in_axes = jax.tree_util.tree_map(lambda _: None, model).tree_replace({"geom_friction": 0})
     return model.tree_replace({"geom_friction": friction}), in_axes
+
+
+def sloped(models, in_axes, slope_rad):
+    """Models (N,) whose gravity is tilted by each robot's slope (N,) [rad]
+    (`rollout.slope_gravity`), and their in_axes (None: nothing batched yet)."""
+    if in_axes is None:
+        in_axes = jax.tree_util.tree_map(lambda _: None, models)
+    gravity = rollout.slope_gravity(jnp, models.opt.gravity, slope_rad)
+    return (models.tree_replace({"opt.gravity": gravity}),
+            in_axes.tree_replace({"opt.gravity": 0}))
 
 
 class RobotProblem:
@@ -91,7 +103,10 @@ class RobotProblem:
         says and, where the problem `varies_friction`, floor frictions scaled uniformly between
         `friction_scale_min` and `_max` (a `Perturbation`); None when nothing varies. A
         leading (count,) axis, one draw a genome; with `SimConfig.episodes_per_genome` K > 1,
-        (count, K): the same K draws for every genome."""
+        (count, K): the same K draws for every genome. With `SimConfig.conditions_seed` >= 0
+        the draws come from that seed, whatever `key` is: one fixed set for every generation."""
+        if self.sim.conditions_seed >= 0:
+            key = jax.random.key(self.sim.conditions_seed)
         episodes = self.sim.episodes_per_genome
         if episodes == 1:
             return self._draw_conditions(key, count)
@@ -102,17 +117,24 @@ class RobotProblem:
     def _draw_conditions(self, key: jax.Array, count: int):
         """`count` independent draws of the conditions (leading (count,) axis), or None."""
         sim, dtype = self.sim, self.dtype
-        pushed = sim.push_max_m_s > 0
-        if not self.varies_friction:
-            return rollout.random_pushes(key, count, sim, dtype) if pushed else None
-        low, high = sim.friction_scale_min, sim.friction_scale_max
-        if not pushed and low == high == 1.0:
-            return None
-        key_push, key_friction = jax.random.split(key)
+        pushed, sloped = sim.push_max_m_s > 0, sim.slope_max_deg > 0
+        if self.varies_friction:
+            low, high = sim.friction_scale_min, sim.friction_scale_max
+            if not pushed and low == high == 1.0 and not sloped:
+                return None
+            key_push, key_friction = jax.random.split(key)
+            friction = jax.random.uniform(key_friction, (count,), dtype, low, high)
+        else:
+            if not sloped:
+                return rollout.random_pushes(key, count, sim, dtype) if pushed else None
+            key_push, friction = key, jnp.ones((count,), dtype)
         push = (rollout.random_pushes(key_push, count, sim, dtype) if pushed
                 else jax.vmap(lambda _: rollout.no_push(dtype))(jnp.arange(count)))
-        return Perturbation(push=push, friction_scale=jax.random.uniform(
-            key_friction, (count,), dtype, low, high))
+        slope = None
+        if sloped:  # its own stream: the other draws are those of a flat floor
+            most = jnp.deg2rad(jnp.asarray(sim.slope_max_deg, dtype))
+            slope = jax.random.uniform(jax.random.fold_in(key, 2), (count,), dtype, -most, most)
+        return Perturbation(push=push, friction_scale=friction, slope_rad=slope)
 
     def evaluate(self, population: jax.Array, conditions=None) -> rollout.EpisodeMetrics:
         """Episode metrics of a population (P, G): one batched MJX rollout, each robot under
@@ -132,6 +154,8 @@ class RobotProblem:
         outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
         models, in_axes, params, initial = self.population_inputs(
             population.astype(self.dtype), conditions)
+        if isinstance(conditions, Perturbation) and conditions.slope_rad is not None:
+            models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
         push = conditions.push if isinstance(conditions, Perturbation) else conditions
         metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
                                               push)

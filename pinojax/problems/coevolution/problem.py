@@ -337,7 +337,8 @@ def make_paper_body(config) -> PaperBodyProblem:
 def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
                   steps: int | None = None, until_stopped: bool = False,
                   tolerance: float | None = None, problem: CoevolutionProblem | None = None,
-                  push: rollout.Push | None = None):
+                  push: rollout.Push | None = None, slope_rad: float = 0.0,
+                  friction_scale: float = 1.0):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), the episode's
     tally, whose `metrics` are its `EpisodeMetrics`).
 
@@ -346,13 +347,15 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
     `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
     `problem` decodes the genome (default: the co-evolution's, `problem_for(sim)`); `push`
-    shoves the robot once, as in the rollout (`pinojax.replay.native_episode`).
+    shoves the robot once, as in the rollout, `slope_rad` tilts the floor and `friction_scale`
+    scales its friction (`pinojax.replay.native_episode`).
     See `pinojax.replay.native_episode` for the record and the metrics.
     """
     problem = problem_for(sim) if problem is None else problem  # built outside the x64 context
     pushed = None if push is None else (float(np.asarray(push.time_s)),
                                         tuple(np.asarray(push.velocity_m_s, float).tolist()))
-    key = (problem.name, pushed, *_replay_key(genes, sim, mj_model, steps, tolerance))
+    key = (problem.name, pushed, float(slope_rad), float(friction_scale),
+           *_replay_key(genes, sim, mj_model, steps, tolerance))
     full = sim.control_steps if steps is None else steps
     for stopped in ((until_stopped,) if until_stopped else (False, True)):
         hit = _RECENT_REPLAYS.get((key, stopped))
@@ -372,7 +375,8 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
             mj_model, layout, sim, problem.controller, phenotype.controller,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
-            until_stopped=until_stopped, push=push, **problem.pd_gains)
+            until_stopped=until_stopped, push=push, slope_rad=slope_rad,
+            friction_scale=friction_scale, **problem.pd_gains)
     _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
     while len(_RECENT_REPLAYS) > 4:
         del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]

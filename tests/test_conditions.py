@@ -1,0 +1,67 @@
+"""The conditions a population is evaluated under: a fixed, seeded set, and slopes."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pinojax import evolve, rollout
+from pinojax.config import SimConfig
+from pinojax.problems import coevolution
+from pinojax.problems.robot import Perturbation, sloped
+
+SLOPED = SimConfig(slope_max_deg=5.0, episodes_per_genome=3)
+
+
+def _conditions(sim, generation):
+    problem = coevolution.problem_for(sim)
+    state = evolve.init_state(jax.random.key(7), 4, problem.genome.size)
+    state = dataclasses.replace(state, generation=jnp.array(generation, jnp.int32))
+    return jax.tree_util.tree_map(
+        np.asarray, problem.sample_conditions(evolve.evaluation_key(state), 4))
+
+
+def test_slopes_are_drawn_within_the_range_and_shared_by_every_genome():
+    drawn = _conditions(SLOPED, 0)
+    assert isinstance(drawn, Perturbation) and drawn.slope_rad.shape == (4, 3)
+    assert np.all(np.abs(drawn.slope_rad) <= np.deg2rad(5.0) + 1e-7)
+    assert np.ptp(drawn.slope_rad[0]) > 0  # three different floors a genome
+    for leaf in jax.tree_util.tree_leaves(drawn):  # common random numbers: every row the same
+        np.testing.assert_array_equal(leaf, np.broadcast_to(leaf[:1], leaf.shape))
+    # A flat floor draws no slope, and the pushes do not depend on whether slopes are drawn
+    flat = _conditions(dataclasses.replace(SLOPED, slope_max_deg=0.0), 0)
+    assert not isinstance(flat, Perturbation)
+    np.testing.assert_array_equal(flat.velocity_m_s, drawn.push.velocity_m_s)
+
+
+def test_a_seeded_condition_set_is_the_same_in_every_generation():
+    """With `conditions_seed` the set is one fixed draw: the same at generation 0 and 57 (a
+    resume restarts at a generation and so draws it again), and another seed draws another."""
+    fixed = dataclasses.replace(SLOPED, conditions_seed=11)
+    first, later = _conditions(fixed, 0), _conditions(fixed, 57)
+    for a, b in zip(jax.tree_util.tree_leaves(first), jax.tree_util.tree_leaves(later)):
+        np.testing.assert_array_equal(a, b)
+    other = _conditions(dataclasses.replace(fixed, conditions_seed=12), 0)
+    assert not np.array_equal(other.slope_rad, first.slope_rad)
+    redrawn = _conditions(SLOPED, 57)
+    assert not np.array_equal(redrawn.slope_rad, _conditions(SLOPED, 0).slope_rad)
+
+
+def test_sloped_models_carry_one_gravity_a_robot():
+    problem = coevolution.problem_for(SimConfig())
+    slopes = jnp.array([-0.1, 0.0, 0.2])
+    models, axes = sloped(problem.model, None, slopes)
+    gravity = jax.vmap(lambda m: m.opt.gravity, in_axes=(axes,))(models)
+    np.testing.assert_allclose(np.asarray(gravity),
+                               np.asarray(rollout.slope_gravity(np, np.array([0, 0, -9.81]),
+                                                                np.asarray(slopes))), rtol=1e-6)
+    assert float(gravity[1, 0]) == 0.0 and float(gravity[2, 0]) > 0  # downhill pulls +x
+    np.testing.assert_allclose(np.linalg.norm(np.asarray(gravity), axis=1), 9.81, rtol=1e-6)
+
+
+@pytest.mark.parametrize("value", [-1.0, 46.0, float("nan")])
+def test_a_slope_out_of_range_is_a_one_line_error(value):
+    with pytest.raises(ValueError, match="slope_max_deg"):
+        SimConfig(slope_max_deg=value)
