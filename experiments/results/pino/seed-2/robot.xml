@@ -182,6 +182,7 @@
     <numeric name="pinojax/sim/push_latest_fraction" data="0.8" />
     <numeric name="pinojax/sim/friction_scale_min" data="0.5" />
     <numeric name="pinojax/sim/friction_scale_max" data="1.5" />
+    <numeric name="pinojax/sim/episodes_per_genome" data="4.0" />
     <numeric name="pinojax/sim/walk_pace_m_s" data="0.15" />
     <numeric name="pinojax/sim/walk_step_credit_s" data="1.0" />
     <numeric name="pinojax/sim/compaction" data="1.0" />
