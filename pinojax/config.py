@@ -114,7 +114,7 @@ class SimConfig:
     friction_scale_max: float = 1.0
     """The largest factor on the floor friction during evolution (see friction_scale_min)."""
     slope_max_deg: float = 0.0
-    """During evolution every robot walks on a floor that descends along +x (the walking
+    """During evolution every episode is on a floor that descends along +x (the walking
     direction) by a uniform random angle between -this and this [deg] (negative: uphill),
     simulated as gravity tilted by that angle about the lateral axis, which on a rigid plane
     is the same physics (distances are then measured along the floor). 0: flat."""
