@@ -46,7 +46,7 @@ def _evaluate(problem, genes, perturbation):
 
     return {"falls": per(m.fell), "walks": per(gait.walks(m, problem.sim)),
             "turning_rad": per(m.angular_velocity_integral_rad),
-            "turning_rate_rad_s": per(m.angular_velocity_integral_rad / m.time_alive_s),
+            "turning_rate_rad_s": per(objectives.turning_rate_rad_s(m, problem.sim)),
             "forward_m": per(m.forward_m), "head_tilt_deg": per(m.tilt_max_deg),
             "pino_walk": per(fitness)}
 

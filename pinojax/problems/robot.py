@@ -47,19 +47,25 @@ class Perturbation:
     slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
 
 
-def scaled_friction(model, scale):
-    """Models (N,) whose geoms' sliding friction is scaled by `scale` (N,), and their in_axes."""
-    friction = model.geom_friction[None] * jnp.stack(
-        [scale, jnp.ones_like(scale), jnp.ones_like(scale)], axis=-1)[:, None, :]
-    in_axes = jax.tree_util.tree_map(lambda _: None, model).tree_replace({"geom_friction": 0})
-    return model.tree_replace({"geom_friction": friction}), in_axes
+def _unbatched(models, in_axes):
+    """`in_axes`, or where it is None (nothing batched yet) a tree of None like `models`."""
+    return jax.tree_util.tree_map(lambda _: None, models) if in_axes is None else in_axes
+
+
+def scaled_friction(models, in_axes, scale):
+    """Models (N,) whose geoms' sliding friction is scaled by `scale` (N,), and their in_axes
+    (in: None where nothing is batched yet)."""
+    in_axes = _unbatched(models, in_axes)
+    factor = jnp.stack([scale, jnp.ones_like(scale), jnp.ones_like(scale)], axis=-1)[:, None, :]
+    friction = models.geom_friction if in_axes.geom_friction == 0 else models.geom_friction[None]
+    return (models.tree_replace({"geom_friction": friction * factor}),
+            in_axes.tree_replace({"geom_friction": 0}))
 
 
 def sloped(models, in_axes, slope_rad):
     """Models (N,) whose gravity is tilted by each robot's slope (N,) [rad]
-    (`rollout.slope_gravity`), and their in_axes (None: nothing batched yet)."""
-    if in_axes is None:
-        in_axes = jax.tree_util.tree_map(lambda _: None, models)
+    (`rollout.slope_gravity`), and their in_axes (in: None where nothing is batched yet)."""
+    in_axes = _unbatched(models, in_axes)
     gravity = rollout.slope_gravity(jnp, models.opt.gravity, slope_rad)
     return (models.tree_replace({"opt.gravity": gravity}),
             in_axes.tree_replace({"opt.gravity": 0}))
@@ -154,9 +160,14 @@ class RobotProblem:
         outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
         models, in_axes, params, initial = self.population_inputs(
             population.astype(self.dtype), conditions)
-        if isinstance(conditions, Perturbation) and conditions.slope_rad is not None:
-            models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
-        push = conditions.push if isinstance(conditions, Perturbation) else conditions
+        push = conditions
+        if isinstance(conditions, Perturbation):  # the floor of each robot's episode
+            push = conditions.push
+            if self.varies_friction:
+                models, in_axes = scaled_friction(models, in_axes,
+                                                  conditions.friction_scale.astype(self.dtype))
+            if conditions.slope_rad is not None:
+                models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
         metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
                                               push)
         metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)

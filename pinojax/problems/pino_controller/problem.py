@@ -48,7 +48,7 @@ from pinojax.control import sinusoid
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout
 from pinojax.io import mjcf, results
-from pinojax.problems.robot import Perturbation, RobotProblem, scaled_friction
+from pinojax.problems.robot import Perturbation, RobotProblem
 from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
 
@@ -118,14 +118,10 @@ class PinoControllerProblem(RobotProblem):
     # -- what the evolution loop calls (traced) ------------------------------------------------
 
     def population_inputs(self, population, conditions: Perturbation | None = None):
-        """The episodes of a population of controllers (P, G): the one body, on a floor whose
-        friction each robot's conditions (P,) scale, if given, from the initial posture."""
+        """The episodes of a population of controllers (P, G): the one body (its floor is set
+        by `evaluate` from the conditions), from the initial posture."""
         params = jax.vmap(self.decode)(population)
-        models, axes = self.model, None
-        if conditions is not None:
-            models, axes = scaled_friction(self.model,
-                                           conditions.friction_scale.astype(self.dtype))
-        return models, axes, params, self._initial(population.shape[0], self.dtype)
+        return self.model, None, params, self._initial(population.shape[0], self.dtype)
 
     def summary(self, fitness, metrics, population) -> dict:
         """Episode and gait columns of one generation (of its best genome by the first
@@ -319,7 +315,7 @@ class PinoControllerProblem(RobotProblem):
                          "angular_velocity_integral_rad": np.asarray(
                              m.angular_velocity_integral_rad),
                          "angular_velocity_mean_rad_s": np.asarray(
-                             m.angular_velocity_integral_rad / m.time_alive_s),
+                             objectives.turning_rate_rad_s(m, self.sim)),
                          "energy_j": np.asarray(m.energy_j),
                          "fitness_eq2": fitness[:, 0], "fitness_pino_walk": fitness[:, 1]}
         return out
