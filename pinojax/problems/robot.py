@@ -9,7 +9,7 @@ subclass is a frozen dataclass with `sim`, `objectives` and `robot` fields that 
 
     controller                 the `pinojax.control` controller (built in `__post_init__`)
     pd_gains                   dict(kp=..., kd=..., torque_limit=...) of the servos
-    population_inputs(population, conditions) -> (models, in_axes, params, initial)
+    population_inputs(population) -> (models, in_axes, params, initial)   before the floor
     genome_inputs(genes) -> (model, params, initial)          one genome, unpushed
     episode_record(metrics, fitness) -> dict   genome.json's `episode` ((K,) its fitness)
     solution_fields(genes) -> dict     what else genome.json says of the genome
@@ -158,8 +158,7 @@ class RobotProblem:
             conditions = jax.tree_util.tree_map(
                 lambda x: x.reshape(size * episodes, *x.shape[2:]), conditions)
         outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
-        models, in_axes, params, initial = self.population_inputs(
-            population.astype(self.dtype), conditions)
+        models, in_axes, params, initial = self.population_inputs(population.astype(self.dtype))
         push = conditions
         if isinstance(conditions, Perturbation):  # the floor of each robot's episode
             push = conditions.push

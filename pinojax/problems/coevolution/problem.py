@@ -172,9 +172,9 @@ class CoevolutionProblem(RobotProblem):
 
     # -- what the evolution loop calls (traced) ------------------------------------------------
 
-    def population_inputs(self, population: jax.Array, pushes: rollout.Push | None = None):
+    def population_inputs(self, population: jax.Array):
         """The episodes of a population (P, G): one body per genome (the per-genome edit of the
-        nominal model), its controller and starting state; `pushes` leave the bodies alone."""
+        nominal model), its controller and starting state (`evaluate` adds the conditions)."""
         phenotype = jax.vmap(self.decode)(population)
         with jax.named_scope("build_models"):
             edit = functools.partial(self.robot.edit_fields, self.model, self.index)

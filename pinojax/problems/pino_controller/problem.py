@@ -117,9 +117,9 @@ class PinoControllerProblem(RobotProblem):
 
     # -- what the evolution loop calls (traced) ------------------------------------------------
 
-    def population_inputs(self, population, conditions: Perturbation | None = None):
-        """The episodes of a population of controllers (P, G): the one body (its floor is set
-        by `evaluate` from the conditions), from the initial posture."""
+    def population_inputs(self, population):
+        """The episodes of a population of controllers (P, G): the one body (`evaluate` sets
+        each episode's floor), from the initial posture."""
         params = jax.vmap(self.decode)(population)
         return self.model, None, params, self._initial(population.shape[0], self.dtype)
 
