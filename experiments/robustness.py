@@ -38,9 +38,10 @@ def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
     size m/s, push time s, slope deg) -> its row."""
     from pinojax import gait, problems
-    from pinojax.config import RunConfig, SimConfig
+    from pinojax.config import RunConfig
     from pinojax.io import mjcf
     from pinojax.rollout import Push
+    from pinojax.sim_config import SimConfig
 
     folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg = job
     genome = json.loads((seed_dir / "genome.json").read_text())

@@ -23,7 +23,7 @@ import numpy as np
 
 from pinojax import gait, objectives
 from pinojax.problems.coevolution import LAYOUT, CoevolutionProblem
-from pinojax.config import SimConfig
+from pinojax.sim_config import SimConfig
 
 
 def survey(genomes: int, seed: int, settings: dict[str, float], sim: SimConfig) -> dict:

@@ -40,9 +40,9 @@ import benchmark  # noqa: E402  (describe_device)
 
 from pinojax import rollout  # noqa: E402
 from pinojax._mjx import mjx  # noqa: E402
-from pinojax.config import SimConfig  # noqa: E402
 from pinojax.io.results import versions  # noqa: E402
 from pinojax.robots import BIPED10  # noqa: E402
+from pinojax.sim_config import SimConfig  # noqa: E402
 
 FIDELITY_ROBOTS = 64
 

@@ -1,9 +1,11 @@
 """Every setting of a run, declared once: frozen dataclasses with units and help in docstrings.
 
-`SimConfig` (how an episode is simulated), `GAConfig` (the genetic algorithm) and `RunConfig`
-(a whole run: problem, objectives, seeds, checkpoints) are what config.json holds, what the
-command lines are generated from (`pinojax.cli`, by tyro, which reads the field docstrings) and,
-for `SimConfig`, what an exported robot.xml records. A new setting is one field here.
+`GAConfig` (the genetic algorithm) and `RunConfig` (a whole run: problem, objectives, seeds,
+checkpoints, and the task's own settings) are what config.json holds and what the command lines
+are generated from (`pinojax.cli`, by tyro, which reads the field docstrings). The settings of
+a robot task's episodes are its own (`pinojax.sim_config.SimConfig`, `RunConfig.sim`); a task
+that simulates nothing has none, and its command line no simulation flags. A new setting is
+one field here or there.
 
 `GAConfig` is also the GA's parameter object: it is a pytree whose rates are traced data (so a
 batch of configs vmaps as a sweep) and whose sizes and scheme names are static.
@@ -13,223 +15,23 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import jax
 import tyro
 
-def check_ranges(config, ranges: dict) -> None:
-    """Raise a one-line ValueError unless every field named in `ranges` {name: (low, high)} is
-    a finite number within its closed range. Traced values (a vmapped sweep) are skipped."""
-    for name, (low, high) in ranges.items():
-        value = getattr(config, name)
-        if isinstance(value, (str, bool)) or value is None:
-            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
-        if not isinstance(value, (int, float)):
-            continue
-        if not (math.isfinite(value) and low <= value <= high):
-            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value}")
+from pinojax._fields import aliases, check_ranges
+# The simulation's names, for the code that imported them from here
+from pinojax.sim_config import (ADDED_LATER, INTEGRATORS, MAX_CONTROL_STEPS,  # noqa: F401
+                                MJCF_INTEGRATORS, SIM_PRESETS, SIM_RANGES, SimConfig)
 
-
-#: Longest episode, in control steps, that the int32 step counters can count.
-MAX_CONTROL_STEPS = 2**31 - 1
-
-
-def _aliases(*names):
-    """A field's extra command-line spellings, besides the one generated from its name."""
-    return tyro.conf.arg(aliases=names)
-
-#: Integrator names here -> their spelling in MJCF (`<option integrator=...>`).
-MJCF_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}
-INTEGRATORS = tuple(MJCF_INTEGRATORS)
 #: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
 #: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES).
 ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es")
 #: The evolution strategies among them, and those that draw antithetic pairs (even P).
 STRATEGIES = ALGORITHMS[3:]
 ANTITHETIC_STRATEGIES = ("es", "openai_es", "pgpe")
-
-
-@dataclasses.dataclass(frozen=True)
-class SimConfig:
-    """How one episode is simulated."""
-
-    timestep_s: float = 0.001
-    """Physics timestep [s]."""
-    integrator: str = "euler"
-    """MuJoCo integrator: euler, rk4 or implicitfast (MJX has no 'implicit')."""
-    episode_s: float = 5.0
-    """Longest episode [s]; a robot that falls or stalls stops earlier."""
-    control_every: int = 1
-    """Physics steps per controller update (1: control at the physics rate)."""
-    chunk_s: float = 0.05
-    """Simulated time between checks whether every robot of the batch has stopped [s]."""
-    solver_iterations: int = 1
-    """Constraint-solver (Newton) iterations per step. One is the measured choice: evolved
-    robots walk as far (within 5%, median) as in a converged reference, at a third of the cost
-    of four (experiments/PERF.md)."""
-    line_search_iterations: Annotated[int, _aliases("--ls-iterations")] = 4
-    """Line-search iterations per solver iteration."""
-    stall_time_s: float = 0.5
-    """A robot whose centre of mass stays within `stall_distance_m` this long has stalled."""
-    stall_distance_m: float = 0.01
-    """... the stall clock restarts whenever the centre of mass has moved this far [m]."""
-    fall_clearance_m: float = 0.001
-    """A part other than the feet closer than this to the floor counts as touching it."""
-    initial_penetration_m: float = 0.0003
-    """The lowest foot sphere starts this far into the floor: about the resting penetration of
-    the standing robot, so it neither drops nor jolts, and no contact starts at distance 0,
-    where round-off would decide whether it is active."""
-    max_speed: float = 1000.0
-    """Any joint or root velocity above this (rad/s or m/s), or a NaN, marks a diverged robot."""
-    upright_tilt_deg: float = 30.0
-    """The robot is upright while its upper body is within this angle of vertical [deg] (and
-    its centre of mass high enough, below); the `walk` objective stops counting after that."""
-    upright_height_fraction: float = 0.75
-    """... and while its centre of mass is at least this fraction of its starting height."""
-    step_clearance_m: float = 0.005
-    """A foot must rise this far off the floor between two touchdowns for a step to count [m]."""
-    touchdown_height_m: float = 0.001
-    """A foot whose lowest point is this close to the floor has touched down [m]."""
-    walk_min_steps: int = 4
-    """Alternating steps an episode needs to count as a walk (with the other conditions of
-    `pinojax.gait`)."""
-    walk_min_speed_m_s: float = 0.02
-    """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
-    push_max_m_s: float = 0.04
-    """During evolution every robot is pushed once per episode: its root's horizontal velocity
-    changes by up to this much [m/s], in a random direction (uniform over the disc), at a
-    random time between the two fractions of the episode below. 0: no pushes. Recorded and
-    replayed episodes are not pushed."""
-    push_earliest_fraction: float = 0.3
-    """Earliest time of the push, as a fraction of the episode."""
-    push_latest_fraction: float = 0.8
-    """Latest time of the push, as a fraction of the episode."""
-    friction_scale_min: float = 1.0
-    """During evolution every robot's floor friction is scaled by a uniform random factor
-    between this and `friction_scale_max` (1, 1: the robot's own friction). Experiment A
-    varies it; the co-evolution problem does not (it refuses another range)."""
-    friction_scale_max: float = 1.0
-    """The largest factor on the floor friction during evolution (see friction_scale_min)."""
-    slope_max_deg: float = 0.0
-    """During evolution every episode is on a floor that descends along +x (the walking
-    direction) by a uniform random angle between -this and this [deg] (negative: uphill),
-    simulated as gravity tilted by that angle about the lateral axis, which on a rigid plane
-    is the same physics (distances are then measured along the floor). 0: flat."""
-    conditions_seed: int = -1
-    """>= 0: every generation is evaluated under one fixed set of conditions (the pushes,
-    frictions and slopes above, `episodes_per_genome` of them), drawn from this seed: the same
-    for every genome, every generation and after a resume (a robustness set). -1: a new draw
-    of the conditions each generation."""
-    episodes_per_genome: int = 1
-    """During evolution each genome is simulated this many times a generation, under as many
-    draws of the conditions above (a push, a floor friction), the same draws for every genome
-    of the generation (common random numbers), and scored by its mean fitness over them.
-    1: one episode, under a draw of its own. The history's episode columns describe the first
-    episode of the set."""
-    walk_pace_m_s: float = 0.1
-    """The walk objective credits forward distance up to this mean speed over the episode
-    [m/s]: a faster gait scores no more, so lasting the episode is what pays. pino_walk
-    credits a second of walking for each pace x 1 s walked forward while upright."""
-    walk_step_credit_s: float = 1.0
-    """pino_walk: each alternating step credits at most this much time walked [s] (a robot
-    that moves forward without lifting its feet is not walking)."""
-    compaction: int = 0
-    """Stages of batch compaction in a population's rollout: once at most a quarter of the
-    batch is still running, those robots go on alone in a batch of a quarter the size (then a
-    sixteenth, ...; this many stages), so a generation costs about what its robots live rather
-    than the longest life times the population. 0: the whole batch runs to the end. Each
-    stage is one more rollout in the compiled program. How a run computes, not what: a
-    resumed run may change it (float32 results move as in any other batch)."""
-
-    def __post_init__(self):
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"unknown integrator {self.integrator!r}; choose one of "
-                             f"{', '.join(INTEGRATORS)}")
-        check_ranges(self, SIM_RANGES)
-        if self.friction_scale_min > self.friction_scale_max:
-            raise ValueError(f"friction_scale_min ({self.friction_scale_min}) is above "
-                             f"friction_scale_max ({self.friction_scale_max})")
-        if self.push_earliest_fraction > self.push_latest_fraction:
-            raise ValueError(f"push_earliest_fraction ({self.push_earliest_fraction}) is after "
-                             f"push_latest_fraction ({self.push_latest_fraction})")
-        if self.control_steps > MAX_CONTROL_STEPS:
-            raise ValueError(f"an episode of {self.episode_s} s at {self.control_dt_s} s per "
-                             f"control step has {self.control_steps} steps, more than "
-                             f"{MAX_CONTROL_STEPS}")
-
-    def fingerprint(self) -> dict:
-        """The settings a checkpoint must share to be resumed: all but `compaction`, which
-        changes how the rollout is batched, not the episode, and those of `ADDED_LATER` at
-        their default (so folders saved before they existed still resume)."""
-        out = dataclasses.asdict(self)
-        del out["compaction"]
-        for name in ADDED_LATER:
-            if out[name] == _SIM_DEFAULTS[name]:
-                del out[name]
-        return out
-
-    def compaction_sizes(self, population_size: int) -> tuple[int, ...]:
-        """The batch sizes of the compaction stages after the first (the full batch):
-        P/4, P/16, ... rounded up, `compaction` of them, distinct and smaller than P."""
-        sizes = []
-        for stage in range(1, self.compaction + 1):
-            size = -(-population_size // 4**stage)
-            if size < (sizes[-1] if sizes else population_size):
-                sizes.append(size)
-        return tuple(sizes)
-
-    @property
-    def control_dt_s(self) -> float:
-        return self.timestep_s * self.control_every
-
-    @property
-    def control_steps_per_chunk(self) -> int:
-        return max(1, round(self.chunk_s / self.control_dt_s))
-
-    @property
-    def num_chunks(self) -> int:
-        """Chunks per episode (the episode is rounded up to whole chunks)."""
-        steps = max(1, round(self.episode_s / self.control_dt_s))
-        return -(-steps // self.control_steps_per_chunk)
-
-    @property
-    def control_steps(self) -> int:
-        return self.num_chunks * self.control_steps_per_chunk
-
-
-#: SimConfig fields added after run folders had been saved without them.
-ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
-                "episodes_per_genome", "slope_max_deg", "conditions_seed")
-_SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
-
-SIM_RANGES = {
-    "timestep_s": (1e-6, 0.1), "episode_s": (1e-3, 3600.0), "control_every": (1, 1000),
-    "chunk_s": (1e-6, 3600.0), "solver_iterations": (1, 1000), "compaction": (0, 8),
-    "line_search_iterations": (1, 1000), "stall_time_s": (1e-3, 1e12),
-    "stall_distance_m": (0.0, 100.0), "fall_clearance_m": (-1e12, 1.0),
-    "initial_penetration_m": (-0.1, 0.1), "max_speed": (1e-3, 1e12),
-    "upright_tilt_deg": (0.0, 180.0), "upright_height_fraction": (0.0, 1.0),
-    "step_clearance_m": (0.0, 1.0), "touchdown_height_m": (0.0, 1.0),
-    "walk_min_steps": (0, 10**6), "walk_min_speed_m_s": (-10.0, 10.0),
-    "push_max_m_s": (0.0, 10.0), "push_earliest_fraction": (0.0, 1.0),
-    "push_latest_fraction": (0.0, 1.0), "walk_pace_m_s": (1e-6, 100.0),
-    "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
-    "friction_scale_max": (0.01, 100.0), "episodes_per_genome": (1, 10**4),
-    "slope_max_deg": (0.0, 45.0), "conditions_seed": (-1, 2**31 - 1),
-}
-"""The closed range every numeric SimConfig field must lie in (finite, physically sane, and
-countable by the rollout's int32 counters)."""
-
-SIM_PRESETS = {
-    # The paper's setting: RK4 at 0.2 ms for 5 s.
-    "paper": SimConfig(timestep_s=0.0002, integrator="rk4", episode_s=5.0, control_every=5),
-    "default": SimConfig(),
-    # Short episodes at a coarse step, for tests and looks (too short for walking to count).
-    "short": SimConfig(timestep_s=0.002, episode_s=2.0),
-}
 
 
 @jax.tree_util.register_dataclass
@@ -241,10 +43,10 @@ class GAConfig:
     recompiles the generation step).
     """
 
-    population_size: Annotated[int, _aliases("--pop")] = dataclasses.field(
+    population_size: Annotated[int, aliases("--pop")] = dataclasses.field(
         default=100, metadata=dict(static=True))
     """Genomes per generation P."""
-    num_elites: Annotated[int, _aliases("--elites")] = dataclasses.field(
+    num_elites: Annotated[int, aliases("--elites")] = dataclasses.field(
         default=2, metadata=dict(static=True))
     """Best genomes copied unchanged into the next generation (the paper's elitism)."""
     selection: str = dataclasses.field(default="roulette", metadata=dict(static=True))
@@ -257,7 +59,7 @@ class GAConfig:
     single-objective GA, section 4.2), vega (VEGA with Pareto preservation, the paper's
     multi-objective method, section 6), nsga2 (NSGA-II), or an evolution strategy on the first
     objective (`pinojax.ga.strategies`, needs evosax): es or openai_es (OpenAI-ES), pgpe,
-    snes or cma_es."""
+    snes or cma_es; or one of your own (`pinojax.ga.algorithms.register`)."""
     archive_size: int = dataclasses.field(default=0, metadata=dict(static=True))
     """vega: most non-dominated genomes kept and copied into the next population, the ones of
     largest crowding distance when the front is larger; 0: three quarters of the population."""
@@ -293,9 +95,9 @@ class GAConfig:
             "archive_size": (0, self.population_size - 1), "migrate_every": (0, 10**9),
             "es_sigma": (1e-6, 10.0), "es_learning_rate": (0.0, 10.0),
         })
-        if self.algorithm not in ALGORITHMS:
+        if not (isinstance(self.algorithm, str) and self.algorithm.isidentifier()):
             raise ValueError(f"unknown algorithm {self.algorithm!r}; choose one of "
-                             f"{', '.join(ALGORITHMS)}")
+                             f"{', '.join(ALGORITHMS)}")  # (others: pinojax.ga.algorithms)
         if self.migrate_every and self.algorithm != "ga":
             raise ValueError(f"islands (--migrate-every) need --algorithm ga, not "
                              f"{self.algorithm}: a migrant is the best genome by one objective")
@@ -311,7 +113,7 @@ class RunConfig:
     problem: str = "coevolution"
     """What is evolved (`pinojax.problems`): coevolution (the paper's biped, body and
     controller together), or module:function of a problem factory of your own."""
-    objectives: Annotated[tuple[str, ...], _aliases("--objective")] = ("walk",)
+    objectives: Annotated[tuple[str, ...], aliases("--objective")] = ("walk",)
     """Fitness, one or more of the problem's objectives, the first one ranks the best genome.
     Co-evolution: walk (eq. 10 while upright, the default), distance or movability (eq. 10/11),
     forward, efficiency (eq. 12), stability (eq. 13) or pino (eq. 2). Several: "a,b" or
@@ -319,7 +121,10 @@ class RunConfig:
     generations: int = 300
     """Generations to run (with --resume: the total to reach)."""
     ga: GAConfig = GAConfig()
-    sim: SimConfig = SimConfig()
+    sim: Annotated[Optional[SimConfig], tyro.conf.AvoidSubcommands] = SimConfig()
+    """How the task simulates its episodes (`pinojax.sim_config`): the robot tasks' settings;
+    None for a task that simulates nothing (its presets say so, and its command line has no
+    simulation flags)."""
     seed: int = 0
     """Random seed of the run (of its first seed, with --seeds)."""
     seeds: int = 1
@@ -363,7 +168,7 @@ class RunConfig:
     @staticmethod
     def from_dict(d: dict) -> "RunConfig":
         d = dict(d)
-        ga, sim = dict(d.pop("ga")), d.pop("sim")
+        ga, sim = dict(d.pop("ga")), d.pop("sim", None)
         # Folders written before the settings were regrouped: one objective, generations in ga
         if "objective" in d:
             d["objectives"] = (d.pop("objective"),)
@@ -371,7 +176,8 @@ class RunConfig:
             d.setdefault("generations", ga.pop("generations"))
         d.pop("robot", None)  # named by folders of the first version: the problem's robot
         known = {f.name for f in dataclasses.fields(SimConfig)}
-        sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
+        if sim is not None:
+            sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
         return RunConfig(ga=GAConfig(**ga), sim=sim, **d)
 
     @staticmethod

@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 
 from pinojax import gait
-from pinojax.config import SimConfig
+from pinojax.sim_config import SimConfig
 
 
 @jax.tree_util.register_dataclass

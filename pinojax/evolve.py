@@ -6,8 +6,10 @@
 comes from `fold_in(state.key, g)`, so a run resumed from a checkpoint of its state continues
 exactly as the uninterrupted run would have. The loop knows no task: the problem
 (`pinojax.problems.Problem`) evaluates a population, scores it with its K objectives and names
-the history columns it adds; the algorithm (`pinojax.ga.algorithms`: the paper's GA, VEGA or
-NSGA-II) and its selection scheme are looked up from the config; they never see MuJoCo.
+the history columns it adds; the algorithm (a `pinojax.ga.algorithms.Algorithm`: the paper's
+GA, VEGA, NSGA-II, an evolution strategy or one of your own) turns a scored generation into
+the next. Both are objects the step is given (the algorithm defaults to the one `ga.algorithm`
+names); neither sees the other, and the algorithm never sees MuJoCo.
 """
 
 from __future__ import annotations
@@ -44,13 +46,18 @@ class EvolutionState:
     genomes and their fitness); empty for the single-objective GA."""
 
 
+def _algorithm(ga: GAConfig, algorithm):
+    return algorithms.get(ga.algorithm) if algorithm is None else algorithm
+
+
 def init_state(key: jax.Array, population_size: int, genome_size: int,
-               num_objectives: int = 1, ga: GAConfig | None = None) -> EvolutionState:
+               num_objectives: int = 1, ga: GAConfig | None = None,
+               algorithm: algorithms.Algorithm | None = None) -> EvolutionState:
     """A uniformly random first population, drawn from the run key, and the empty archive of
-    `ga.algorithm` (none for the GA)."""
+    the algorithm (`algorithm`, else the one `ga.algorithm` names; none without `ga`)."""
     population = jax.random.uniform(jax.random.fold_in(key, _INIT_STREAM),
                                     (population_size, genome_size))
-    archive = {} if ga is None else algorithms.get(ga.algorithm).init(
+    archive = {} if ga is None else _algorithm(ga, algorithm).init(
         population_size, genome_size, num_objectives, population.dtype, ga)
     return EvolutionState(population=population, archive=archive,
                           fitness=jnp.full((population_size, num_objectives), -jnp.inf,
@@ -80,15 +87,16 @@ def evaluation_key(state: EvolutionState) -> jax.Array:
     return jax.random.fold_in(jax.random.fold_in(state.key, _EVALUATE_STREAM), state.generation)
 
 
-def generation_step(state: EvolutionState, ga: GAConfig, *, problem):
-    """Evaluate `state.population`, then breed the next one. Returns (state, metrics dict)."""
+def generation_step(state: EvolutionState, ga: GAConfig, *, problem, algorithm=None):
+    """Evaluate `state.population` (the `problem`), then breed the next one (the `algorithm`,
+    default: the one `ga.algorithm` names). Returns (state, metrics dict)."""
     conditions = problem.sample_conditions(evaluation_key(state), state.population.shape[0])
     with jax.named_scope("evaluate"):
         metrics = problem.evaluate(state.population, conditions)
-    return next_state(state, metrics, ga, problem=problem)
+    return next_state(state, metrics, ga, problem=problem, algorithm=algorithm)
 
 
-def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem):
+def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem, algorithm=None):
     """`generation_step` of S independent runs, batched (S, ...): one evaluation of all S x P.
 
     The same as `jax.vmap(generation_step)`, but the population of every seed goes through one
@@ -108,7 +116,7 @@ def seeds_generation_step(states: EvolutionState, ga: GAConfig, *, problem):
     evaluated = jax.vmap(problem.fitness)(metrics)  # (S, P, K)
     if ga.migrate_every:
         states, evaluated, metrics = migrate(states, evaluated, metrics, ga)
-    advance = functools.partial(next_state, problem=problem)
+    advance = functools.partial(next_state, problem=problem, algorithm=algorithm)
     return jax.vmap(advance, in_axes=(0, 0, None, 0))(states, metrics, ga, evaluated)
 
 
@@ -149,15 +157,16 @@ def front_summary(front: jax.Array, reference) -> dict:
     return out
 
 
-def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, problem):
+def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, problem,
+               algorithm=None):
     """Score the evaluated `state.population` (its `metrics`; or take its fitness (P, K)
-    `evaluated`), keep the best, breed the next population by `ga.algorithm`. Returns
-    (state, history columns)."""
+    `evaluated`), keep the best, breed the next population by `algorithm` (default: the one
+    `ga.algorithm` names). Returns (state, history columns)."""
     if evaluated is None:
         evaluated = problem.fitness(metrics)  # (P, K)
     with jax.named_scope("breed"):
         key = jax.random.fold_in(state.key, state.generation)
-        bred = algorithms.get(ga.algorithm).step(key, state, evaluated, ga)
+        bred = _algorithm(ga, algorithm).step(key, state, evaluated, ga)
     fitness = bred.fitness  # (P, K), elites' as kept
     log = fitness_summary(fitness, problem.objectives)
     if len(problem.objectives) > 1:
@@ -179,18 +188,19 @@ def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, 
     return state, log
 
 
-def make_evolve(problem, generations: int):
-    """A pure `evolve(key, ga) -> (final state, per-generation metrics)` for notebooks.
+def make_evolve(problem, generations: int, algorithm=None):
+    """A pure `evolve(key, ga) -> (final state, per-generation metrics)` for notebooks, of
+    `problem` bred by `algorithm` (default: the one `ga.algorithm` names).
 
     One `lax.scan` over all generations, so it vmaps over keys (independent seeds) and over
     GA configs (sweeps of the rates). It returns to Python only at the end: for long runs with
     progress, checkpoints and resume, use `pinojax.runner.run`.
     """
-    step = functools.partial(generation_step, problem=problem)
+    step = functools.partial(generation_step, problem=problem, algorithm=algorithm)
 
     def evolve(key, ga):
         state = init_state(key, ga.population_size, problem.genome.size,
-                           len(problem.objectives), ga)
+                           len(problem.objectives), ga, algorithm)
         return jax.lax.scan(lambda s, _: step(s, ga), state, None, length=generations)
 
     return evolve

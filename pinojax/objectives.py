@@ -12,8 +12,8 @@ import jax
 import jax.numpy as jnp
 
 from pinojax import gait
-from pinojax.config import SimConfig
 from pinojax.rollout import EpisodeMetrics
+from pinojax.sim_config import SimConfig
 
 _STABILITY_FLOOR_RAD = 1e-3  # guards eq. 13 against a robot whose upper body never turns
 

@@ -49,8 +49,8 @@ import numpy as np
 import optax
 
 from pinojax import gait, objectives, replay
-from pinojax.config import SimConfig
 from pinojax.io import mjcf
+from pinojax.sim_config import SimConfig
 
 
 @dataclasses.dataclass(frozen=True)

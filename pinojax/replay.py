@@ -15,11 +15,11 @@ import mujoco
 import numpy as np
 
 from pinojax import episode, gait
-from pinojax.config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
 from pinojax.rollout import slope_gravity, trunk_pitch_roll, with_options
+from pinojax.sim_config import SimConfig
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,

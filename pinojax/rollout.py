@@ -27,7 +27,7 @@ from pinojax._mjx import mjx  # before any mujoco.mjx module: it hides MJX's War
 from mujoco.mjx._src import support as mjx_support
 
 from pinojax import episode
-from pinojax.config import SimConfig
+from pinojax.sim_config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.episode import EpisodeMetrics  # re-exported: rollout.EpisodeMetrics

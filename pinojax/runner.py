@@ -3,7 +3,9 @@
 The loop is thin and knows no task: one jitted generation step (`pinojax.evolve`) per call,
 then progress, a history row, and every few generations an orbax checkpoint. Ctrl-C or SIGTERM
 saves a checkpoint of the last finished generation and stops; `--resume` continues exactly from
-it. What is evolved comes from `pinojax.problems.make(config)`.
+it. What is evolved and how it is bred are objects: the problem (`pinojax.problems.make(config)`
+unless one is given) and the algorithm (`pinojax.ga.algorithms.get(config.ga.algorithm)` unless
+one is given).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from pinojax import _faults, evolve, problems, program_cache
-from pinojax.ga import selection
+from pinojax.ga import algorithms, selection
 from pinojax.config import PRESETS, GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
 from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
@@ -32,16 +34,17 @@ from pinojax.io.lock import RunFolderBusy, RunFolderLock
 
 
 def _initial_states(seed: int, seeds: int, ga: GAConfig, genome_size: int,
-                    num_objectives: int) -> evolve.EvolutionState:
+                    num_objectives: int, algorithm=None) -> evolve.EvolutionState:
     keys = jax.vmap(jax.random.key)(jnp.arange(seed, seed + seeds))
     return jax.vmap(lambda k: evolve.init_state(k, ga.population_size, genome_size,
-                                                num_objectives, ga))(keys)
+                                                num_objectives, ga, algorithm))(keys)
 
 
-def initial_state(config: RunConfig, problem) -> evolve.EvolutionState:
-    """The (seeds,)-batched state of a new run."""
+def initial_state(config: RunConfig, problem, algorithm=None) -> evolve.EvolutionState:
+    """The (seeds,)-batched state of a new run (the archive `algorithm`'s, default the one
+    `config.ga.algorithm` names)."""
     states = _initial_states(config.seed, config.seeds, config.ga,
-                             problem.genome.size, len(problem.objectives))
+                             problem.genome.size, len(problem.objectives), algorithm)
     if config.initial_population is None:
         return states
     genes = results.read_population(config.initial_population, problem.genome)
@@ -230,33 +233,37 @@ class CompileTime(NamedTuple):
         return self.trace_s + self.xla_s
 
 
-def compiled_step(problem, ga: GAConfig, seeds: int, devices: int = 1):
-    """The compiled generation step of `seeds` runs of `problem` (`evolve.seeds_generation_step`,
-    optionally sharded over `devices`) and its CompileTime; cached per (problem, GA sizes)."""
-    key = (problem, jax.tree_util.tree_structure(ga), seeds, devices)
+def compiled_step(problem, ga: GAConfig, seeds: int, devices: int = 1, algorithm=None):
+    """The compiled generation step of `seeds` runs of `problem` bred by `algorithm` (default:
+    the one `ga.algorithm` names) (`evolve.seeds_generation_step`, optionally sharded over
+    `devices`) and its CompileTime; cached per (problem, algorithm, GA sizes)."""
+    algorithm = algorithms.get(ga.algorithm) if algorithm is None else algorithm
+    key = (problem, algorithm, jax.tree_util.tree_structure(ga), seeds, devices)
     if key in _COMPILED:
         compiled, seconds = _COMPILED[key]
         return compiled, seconds._replace(reused=True)
-    _COMPILED[key] = _compile_step(problem, ga, seeds, devices)
+    _COMPILED[key] = _compile_step(problem, ga, seeds, devices, algorithm)
     return _COMPILED[key]
 
 
 _COMPILED: dict = {}
 
 
-def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
+def _compile_step(problem, ga: GAConfig, seeds: int, devices: int, algorithm):
     sharding = state_sharding(devices, ga)
     state = jax.eval_shape(lambda: _initial_states(0, seeds, ga, problem.genome.size,
-                                                   len(problem.objectives)))
-    if sharding is None:  # a stored trace, if the problem allows it (pinojax.program_cache)
-        stored = program_cache.compile_stored(
-            functools.partial(evolve.seeds_generation_step, problem=problem), problem,
-            state, ga)
+                                                   len(problem.objectives), algorithm))
+    generation_step = functools.partial(evolve.seeds_generation_step, problem=problem,
+                                        algorithm=algorithm)
+    # A stored trace, if the problem allows it (pinojax.program_cache); it is keyed by the
+    # algorithm's name, so only the algorithm registered under that name may reuse one.
+    if sharding is None and algorithm is algorithms.ALGORITHMS_BY_NAME.get(ga.algorithm):
+        stored = program_cache.compile_stored(generation_step, problem, state, ga)
         if stored is not None:
             compiled, trace_s, xla_s = stored
             return compiled, CompileTime(trace_s=trace_s, xla_s=xla_s)
     # Metrics come back replicated, so that every process can read them.
-    step = jax.jit(functools.partial(evolve.seeds_generation_step, problem=problem),
+    step = jax.jit(generation_step,
                    out_shardings=None if sharding is None else (sharding, sharding.generation))
     if sharding is not None:
         state = jax.tree_util.tree_map(
@@ -268,9 +275,14 @@ def _compile_step(problem, ga: GAConfig, seeds: int, devices: int):
     return compiled, CompileTime(trace_s=t1 - t0, xla_s=time.perf_counter() - t1)
 
 
-def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = True,
-        render: bool = False, log=print, progress_fn=None) -> Path:
+def run(config: RunConfig, out_dir, *, problem=None, algorithm=None, resume: bool = False,
+        progress: bool = True, render: bool = False, log=print, progress_fn=None) -> Path:
     """Run (or resume) the evolution described by `config` in `out_dir`; returns the folder.
+
+    `problem` (a `pinojax.problems.Problem`) and `algorithm` (a
+    `pinojax.ga.algorithms.Algorithm`) are what is evolved and how it is bred; by default
+    those `config.problem` and `config.ga.algorithm` name. An algorithm given must bear the
+    config's name (config.json records it); a resume of the run is given the same objects.
 
     `log` takes the run's lines; `progress_fn(generation, rows)`, if given, is called after
     each generation with the number of generations done and that generation's history rows
@@ -289,23 +301,29 @@ def run(config: RunConfig, out_dir, *, resume: bool = False, progress: bool = Tr
     if not primary:
         def log(*args, **kwargs):
             pass
-    problem = problems.make(config)
+    problem = problems.make(config) if problem is None else problem
+    if algorithm is None:
+        algorithm = algorithms.get(config.ga.algorithm)
+    elif algorithm.name != config.ga.algorithm:  # config.json records the name
+        raise ValueError(f"the algorithm given is {algorithm.name!r}, the config names "
+                         f"{config.ga.algorithm!r}")
     selection.get(config.ga.selection)
     check_memory(config, problem)
     lock = RunFolderLock(out_dir)
     try:
-        opened = _open(config, problem, out_dir, resume, lock if primary else None, log)
+        opened = _open(config, problem, algorithm, out_dir, resume, lock if primary else None,
+                       log)
         if opened is None:
             return out_dir
         checkpointer, start, state, history = opened
-        return _evolve(config, problem, out_dir, checkpointer, start, state, history,
+        return _evolve(config, problem, algorithm, out_dir, checkpointer, start, state, history,
                        progress=progress and primary, render=render and primary,
                        primary=primary, log=log, progress_fn=progress_fn)
     finally:
         lock.release()
 
 
-def _open(config, problem, out_dir: Path, resume: bool, lock, log):
+def _open(config, problem, algorithm, out_dir: Path, resume: bool, lock, log):
     """The checkpointer, first generation, state and history of the run: a new one (its folder
     created and its generation 0 saved) or the one `out_dir` holds. None when a resume has
     nothing to do."""
@@ -323,12 +341,12 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
                 "starting it over from generation 0")
             if primary:
                 results.clear_history(out_dir)
-            state = place(initial_state(config, problem), sharding)
+            state = place(initial_state(config, problem, algorithm), sharding)
             checkpointer.save(0, state)
             return checkpointer, 0, state, []
         # The state comes from the checkpoint: the template only gives the shapes.
         template = _initial_states(config.seed, config.seeds, config.ga,
-                                   problem.genome.size, len(problem.objectives))
+                                   problem.genome.size, len(problem.objectives), algorithm)
         start, state = checkpointer.restore(template)
         history = results.read_history(out_dir, before_generation=start) if primary else []
         if start >= config.generations:
@@ -348,7 +366,7 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
                 results.write_config(out_dir, config.to_dict())
         return checkpointer, start, place(state, sharding), history
 
-    fresh = initial_state(config, problem)  # reads --initial-population
+    fresh = initial_state(config, problem, algorithm)  # reads --initial-population
     error, created = None, False
     if primary:
         try:
@@ -369,11 +387,13 @@ def _open(config, problem, out_dir: Path, resume: bool, lock, log):
     return checkpointer, 0, state, []
 
 
-def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, history, *,
-            progress: bool, render: bool, primary: bool, log, progress_fn=None) -> Path:
+def _evolve(config, problem, algorithm, out_dir: Path, checkpointer, start: int, state,
+            history, *, progress: bool, render: bool, primary: bool, log,
+            progress_fn=None) -> Path:
     """The generations from `start` to `config.generations`, then the results phase."""
     warm_up = _warm_up(problem, state) if jax.process_count() == 1 else None
-    compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices)
+    compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices,
+                                           algorithm)
     log(f"{'reused' if compile_time.reused else 'compiled'} the generation step "
         f"{'compiled earlier in this process ' if compile_time.reused else ''}in "
         f"{compile_time.total_s:.1f} s (tracing {compile_time.trace_s:.1f} s, XLA "
@@ -410,8 +430,9 @@ def _evolve(config, problem, out_dir: Path, checkpointer, start: int, state, his
         try:
             if warm_up is not None:
                 warm_up.join()
-            _results_phase(compiled, state, generation, config, problem, out_dir, history,
-                           render=render and stopped is None, primary=primary, log=log)
+            _results_phase(compiled, state, generation, config, problem, algorithm, out_dir,
+                           history, render=render and stopped is None, primary=primary,
+                           log=log)
         except _StopNow as now:
             written = results.results_generation(out_dir) == generation
             raise RunStopped(out_dir, generation, now.signal_number,
@@ -439,8 +460,8 @@ def _warm_up(problem, state) -> threading.Thread | None:
     return thread
 
 
-def _results_phase(compiled, state, generation: int, config, problem, out_dir: Path, history,
-                   *, render: bool, primary: bool, log) -> None:
+def _results_phase(compiled, state, generation: int, config, problem, algorithm,
+                   out_dir: Path, history, *, render: bool, primary: bool, log) -> None:
     """best/, population.json, figures (`results.write_results`) and, with `render`, what the
     problem shows (the biped's video); every process takes part in the final screening."""
     _faults.point("results:start")
@@ -452,7 +473,7 @@ def _results_phase(compiled, state, generation: int, config, problem, out_dir: P
             screen = multihost_utils.process_allgather(screen, tiled=True)
     if primary:
         results.write_results(out_dir, problem, state, history, config, screen=screen,
-                              generation=generation)
+                              generation=generation, algorithm=algorithm)
         _faults.point("results:written")
         if render:  # the biped skips its video where OpenGL is missing
             problem.show(out_dir, video=True, log=log)

@@ -44,9 +44,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from pinojax import morphology, rollout  # noqa: E402
-from pinojax.config import SimConfig  # noqa: E402
 from pinojax.control import cpg_walker  # noqa: E402
 from pinojax.robots import BIPED10, Layout  # noqa: E402
+from pinojax.sim_config import SimConfig  # noqa: E402
 
 
 @pytest.fixture(scope="session")

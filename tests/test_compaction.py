@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from pinojax import rollout
-from pinojax.config import RunConfig, SimConfig
+from pinojax.config import RunConfig
+from pinojax.sim_config import SimConfig
 
 
 def test_compaction_sizes_quarter_the_batch_per_stage():

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pinojax import evolve, rollout
-from pinojax.config import SimConfig
 from pinojax.problems import coevolution
 from pinojax.problems.robot import Perturbation, sloped
+from pinojax.sim_config import SimConfig
 
 SLOPED = SimConfig(slope_max_deg=5.0, episodes_per_genome=3)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pinojax import episode
-from pinojax.config import SimConfig
+from pinojax.sim_config import SimConfig
 
 SIM = SimConfig(timestep_s=0.001, episode_s=2.0, stall_time_s=0.5)
 DT = SIM.control_dt_s

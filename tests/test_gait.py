@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from pinojax import gait
-from pinojax.config import SimConfig
 from pinojax.rollout import EpisodeMetrics
+from pinojax.sim_config import SimConfig
 
 SIM = SimConfig(episode_s=5.0, control_every=1, timestep_s=0.001)
 UP, DOWN, SHUFFLE = 0.02, 0.0, 0.002  # foot heights [m]: lifted, on the floor, barely lifted

@@ -11,9 +11,9 @@ import pytest
 
 from pinojax import objectives, replay, rollout
 from pinojax._mjx import mjx
-from pinojax.config import SimConfig
 from pinojax.problems import pino_controller as pc
 from pinojax.robots import PINO26, pino
+from pinojax.sim_config import SimConfig
 
 SIM = SimConfig(episode_s=0.5, stall_time_s=1e3, solver_iterations=4, line_search_iterations=8,
                 push_max_m_s=0.0)

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from pinojax import cli, problems
-from pinojax.config import ADDED_LATER, RunConfig, SimConfig
+from pinojax.config import RunConfig
 from pinojax.io import mjcf
 from pinojax.robots import BIPED10
+from pinojax.sim_config import ADDED_LATER, SimConfig
 
 TESTS = pathlib.Path(__file__).resolve().parent
 ZDT_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop", "16",
@@ -150,7 +151,7 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
         missing = [f for f in fields if _flag(f) not in text]
         assert not missing, (name, missing)
     # Each flag sets its field (a value other than the default, of the field's type)
-    from pinojax.config import SIM_RANGES
+    from pinojax.sim_config import SIM_RANGES
 
     for field in fields:
         default = getattr(SimConfig(), field)

@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pinojax.config import SimConfig
 from pinojax.problems.coevolution import replay_genome
 from pinojax.rollout import Push
+from pinojax.sim_config import SimConfig
 
 WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "walkers" / "seed-0"
 

@@ -110,7 +110,8 @@ def make(config):
 
 def presets(name):
     base = RunConfig(problem=name, objectives=("closeness",), generations=4,
-                     ga=GAConfig(population_size=8, selection="tournament"), preset="default")
+                     ga=GAConfig(population_size=8, selection="tournament"), sim=None,
+                     preset="default")
     return {"default": base, "quick": dataclasses.replace(base, generations=3, preset="quick")}
 '''
 
@@ -134,12 +135,38 @@ def test_a_new_task_is_a_package_and_one_registry_line(demo_task, tmp_path, caps
                               "--out", str(out), "--no-progress", "--no-render"]) == 0
     config = json.loads((out / "config.json").read_text())["config"]
     assert config["problem"] == "demo_quadratic"
+    assert config["sim"] is None  # a task without a simulation has no simulation settings
     assert config["generations"] == 3 and config["ga"]["population_size"] == 8
     history = (out / "history.csv").read_text().splitlines()
     assert "demo/closest" in history[0] and len(history) == 1 + 3
     best = json.loads((out / "best" / "genome.json").read_text())
     assert len(best["genes"]) == 3 and best["fitness"] <= 0
     assert "closest point" in capsys.readouterr().out
+
+
+def test_a_task_without_a_simulation_has_no_simulation_flags(capsys):
+    """The command line is the task's: the test functions' presets have no simulation
+    settings, so a simulation flag is refused in one line and --help lists none; a robot task
+    given no simulation settings says so in one line."""
+    from pinojax.config import RunConfig
+    from pinojax.sim_config import SimConfig
+
+    with pytest.raises(SystemExit) as exit_:
+        cli.coevolve_main(["--problem", "sphere", "--timestep-s", "0.01", "--generations", "1"])
+    assert exit_.value.code == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "--timestep-s" in error
+    with pytest.raises(SystemExit):
+        cli.coevolve_main(["--problem", "sphere", "--help"])
+    help_text = capsys.readouterr().out
+    assert "--pop" in help_text and "--timestep-s" not in help_text
+    with pytest.raises(SystemExit):
+        cli.coevolve_main(["--help"])
+    assert "--timestep-s" in capsys.readouterr().out  # the co-evolution simulates
+    with pytest.raises(ValueError, match="needs simulation settings"):
+        problems.make(RunConfig(sim=None))
+    with pytest.raises(ValueError, match="does not vary the floor friction"):
+        problems.make(RunConfig(sim=SimConfig(friction_scale_min=0.5)))
 
 
 def test_the_loop_reports_progress_through_a_callback(demo_task, tmp_path):
@@ -188,8 +215,9 @@ def test_the_paper_body_task_evolves_the_controller_on_the_papers_body():
     import jax
     import numpy as np
 
-    from pinojax.config import RunConfig, SimConfig
+    from pinojax.config import RunConfig
     from pinojax.problems import coevolution
+    from pinojax.sim_config import SimConfig
 
     sim = SimConfig(episode_s=0.01)
     body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))
@@ -204,3 +232,54 @@ def test_the_paper_body_task_evolves_the_controller_on_the_papers_body():
     _, ours = body.native_episode(genes[0], steps=2)
     _, theirs = free.native_episode(genes[0], steps=2)
     assert not np.allclose(ours.metrics.com_start_m, theirs.metrics.com_start_m)
+
+
+def _random_search():
+    """An algorithm of a test's own: every generation a fresh uniform population, counting its
+    steps in its state."""
+    import jax
+    import jax.numpy as jnp
+
+    from pinojax.ga.algorithms import Algorithm
+    from pinojax.ga.bred import Bred
+
+    def init(population_size, genome_size, num_objectives, dtype, ga):
+        return {"steps": jnp.zeros((), jnp.int32)}
+
+    def step(key, state, fitness, ga):
+        population = jax.random.uniform(key, state.population.shape, state.population.dtype)
+        return Bred(fitness, population, {"steps": state.archive["steps"] + 1}, fitness)
+
+    return Algorithm("random_search", init, step)
+
+
+def test_the_loop_takes_an_algorithm_object_and_carries_its_state(demo_task, tmp_path):
+    """`runner.run(config, out, algorithm=...)` breeds with the object given: its state is
+    checkpointed and resumed, config.json records its name, and one that the config does not
+    name is refused."""
+    import dataclasses
+
+    from pinojax import runner
+    from pinojax.io.checkpoint import Checkpointer
+
+    search = _random_search()
+    config = problems.presets(demo_task)["quick"]
+    config = dataclasses.replace(config, ga=dataclasses.replace(config.ga,
+                                                                algorithm="random_search"))
+    folder = tmp_path / "run"
+    quiet = dict(progress=False, log=lambda *args: None)
+    runner.run(config, folder, algorithm=search, **quiet)
+    assert json.loads((folder / "config.json").read_text())["config"]["ga"]["algorithm"] \
+        == "random_search"
+    runner.run(dataclasses.replace(config, generations=5), folder, algorithm=search,
+               resume=True, **quiet)
+    template = runner.initial_state(config, problems.make(config), search)
+    metadata = config.fingerprint(problems.make(config).fingerprint())
+    generation, state = Checkpointer(folder, metadata).restore(template)
+    assert generation == 5 and int(state.archive["steps"][0]) == 5
+    with pytest.raises(ValueError, match="the algorithm given is 'random_search', the config "
+                                         "names 'ga'"):
+        runner.run(problems.presets(demo_task)["quick"], tmp_path / "other", algorithm=search,
+                   **quiet)
+    with pytest.raises(ValueError, match="unknown algorithm 'random_search'"):
+        runner.run(config, tmp_path / "unregistered", **quiet)  # by name: not registered

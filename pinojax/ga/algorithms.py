@@ -14,9 +14,13 @@
            methods): a search distribution around a mean, moved by the ranked fitness of
            its samples; no elites, no crossover.
 
-An algorithm is two pure functions of fixed shapes, so that a generation stays one compiled
-step: `init(P, G, K, dtype, ga) -> archive` (a dict of arrays carried in the EvolutionState)
-and `step(key, state, fitness, ga) -> Bred`.
+An algorithm is an object (`Algorithm`) of pure functions of fixed shapes, its state explicit
+as in evosax's init/ask/tell, so that a generation stays one compiled step:
+`init(P, G, K, dtype, ga) -> archive` (a dict of arrays carried in the EvolutionState) and
+`step(key, state, fitness, ga) -> Bred` (the fitness kept, the next population, the archive).
+The loop takes the object (`pinojax.evolve`, `pinojax.runner.run(..., algorithm=)`); a run's
+config.json records its name, and `register` makes a new one known to the command line and to
+resume.
 
 A genome is scored once, when it is evaluated after its birth: elites and archive members
 copied into the next population are evaluated again with it (the shapes are fixed), but keep
@@ -41,10 +45,20 @@ from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominat
                                non_dominated_rank, vega_select)
 
 
+def _no_front(archive):
+    return None
+
+
 class Algorithm(NamedTuple):
+    """How a scored generation becomes the next one (see the module's docstring)."""
+
+    name: str
+    """What config.json's `ga.algorithm` says of a run that uses it."""
     init: Callable
+    """`init(P, G, K, dtype, ga) -> archive`: the state the algorithm carries (a dict)."""
     step: Callable
-    front: Callable
+    """`step(key, state, fitness (P, K), ga) -> Bred`."""
+    front: Callable = _no_front
     """`front(archive) -> (genomes (F, G), fitness (F, K))` as NumPy arrays, the final Pareto
     set of a run (host side), or None when the algorithm keeps none."""
 
@@ -194,13 +208,19 @@ def _nsga2_step(key, state, fitness, ga: GAConfig) -> Bred:
 
 
 ALGORITHMS_BY_NAME: dict[str, Algorithm] = {
-    "ga": Algorithm(_ga_init, _ga_step, lambda archive: None),
-    "vega": Algorithm(_vega_init, _vega_step, _archive_front),
-    "nsga2": Algorithm(_nsga2_init, _nsga2_step, _archive_front),
-    **{name: Algorithm(strategies.init(name), strategies.step(name), lambda archive: None)
+    "ga": Algorithm("ga", _ga_init, _ga_step),
+    "vega": Algorithm("vega", _vega_init, _vega_step, _archive_front),
+    "nsga2": Algorithm("nsga2", _nsga2_init, _nsga2_step, _archive_front),
+    **{name: Algorithm(name, strategies.init(name), strategies.step(name))
        for name in strategies.STRATEGIES},
 }
 assert tuple(ALGORITHMS_BY_NAME) == ALGORITHMS
+
+
+def register(algorithm: Algorithm) -> None:
+    """Make `algorithm` known by its name (`--algorithm NAME`, and the resume of a run that
+    used it)."""
+    ALGORITHMS_BY_NAME[algorithm.name] = algorithm
 
 
 def get(name: str) -> Algorithm:

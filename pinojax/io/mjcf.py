@@ -15,7 +15,7 @@ from pathlib import Path
 
 import mujoco
 
-from pinojax.config import ADDED_LATER, MJCF_INTEGRATORS, SimConfig
+from pinojax.sim_config import ADDED_LATER, MJCF_INTEGRATORS, SimConfig
 
 PREFIX = "pinojax/sim/"
 
@@ -49,7 +49,7 @@ def with_settings(xml: str, sim: SimConfig) -> str:
 
 def read_settings(mj_model) -> SimConfig:
     """The SimConfig recorded in a model compiled from `with_settings`' MJCF. A setting added
-    to SimConfig after the file was written (`config.ADDED_LATER`) reads as its default; any
+    to SimConfig after the file was written (`sim_config.ADDED_LATER`) reads as its default; any
     other missing one is a KeyError."""
     values = {}
     for field, kind in typing.get_type_hints(SimConfig).items():

@@ -386,7 +386,7 @@ def write_selection(path, candidates: list[Candidate], scores: list[dict], chose
 
 
 def write_results(out_dir, problem, state, history: list[dict], config, screen=None, *,
-                  generation: int | None = None) -> dict:
+                  generation: int | None = None, algorithm=None) -> dict:
     """best/, seeds/seed-<k>/ (several seeds only), population.json and figures/ of a run (and
     pareto.csv and front/ of a multi-objective one); returns what best/genome.json holds.
 
@@ -394,7 +394,9 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     (`RESULTS`) records the generation they come from and each file's size and SHA-256: a run
     killed while writing them leaves the previous results whole or a results.json that says
     they are not complete (`check_results`), never a new genome.json beside an old
-    trajectory. `generation` is the generation of the state (the run's last checkpoint).
+    trajectory. `generation` is the generation of the state (the run's last checkpoint);
+    `algorithm` the run's (default: the one `config.ga.algorithm` names), whose archive
+    holds a multi-objective run's final front.
 
     best/ holds, of up to `config.best_candidates` genomes (`best_candidates`: the evolution's
     best, then the best scored of each seed's best and of the final populations, whose batched
@@ -409,7 +411,8 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     staging = out_dir / _STAGING
     _remove_tree(staging)
     try:
-        best = _write_results_into(staging, problem, state, history, config, screen)
+        best = _write_results_into(staging, problem, state, history, config, screen,
+                                   algorithm or algorithms.get(config.ga.algorithm))
         _faults.point("results:staged")
         _publish(out_dir, staging, generation)
     except OSError as error:  # a full disk, say: the message names the folder and the way on
@@ -422,7 +425,7 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     return best
 
 
-def _write_results_into(out_dir, problem, state, history, config, screen) -> dict:
+def _write_results_into(out_dir, problem, state, history, config, screen, algorithm) -> dict:
     best_fitness = np.asarray(state.best_fitness)  # (S, K)
     replay = getattr(problem, "replay_fitness", None)
     count = config.best_candidates if replay is not None else 1
@@ -445,7 +448,7 @@ def _write_results_into(out_dir, problem, state, history, config, screen) -> dic
     if len(best_fitness) > 1:
         for seed in range(len(best_fitness)):
             write(out_dir / "seeds" / f"seed-{config.seed + seed}", seed)
-    front = algorithms.get(config.ga.algorithm).front
+    front = algorithm.front
     if len(problem.objectives) > 1:
         for seed in range(len(best_fitness)):
             archive = jax.tree_util.tree_map(lambda x: np.asarray(x)[seed], state.archive)

@@ -90,11 +90,12 @@ class TestFunction:
 
 def presets(problem: str) -> dict:
     """The run configs of a test function (`--preset`): one objective f, tournament selection,
-    population 32 for 100 generations (quick: 20)."""
+    population 32 for 100 generations (quick: 20), and no simulation settings."""
     from pinojax.config import GAConfig, RunConfig
 
     base = RunConfig(problem=problem, objectives=("f",), generations=100,
-                     ga=GAConfig(population_size=32, selection="tournament"), preset="default")
+                     ga=GAConfig(population_size=32, selection="tournament"), sim=None,
+                     preset="default")
     return {"default": base, "paper": dataclasses.replace(base, preset="paper"),
             "quick": dataclasses.replace(base, generations=20, preset="quick")}
 

@@ -31,9 +31,9 @@ import mujoco
 import numpy as np
 
 from pinojax import objectives, rollout
-from pinojax.config import SimConfig
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
+from pinojax.sim_config import SimConfig
 
 
 @jax.tree_util.register_dataclass
@@ -92,6 +92,13 @@ class RobotProblem:
     def _build_robot(self) -> None:
         """Check the objective names; compile the robot into `mj_model`, its `layout` and the
         MJX `model` configured for `sim`."""
+        if self.sim is None:
+            raise ValueError(f"the problem {self.name} simulates a robot: its config needs "
+                             "simulation settings (sim), not None")
+        varied = (self.sim.friction_scale_min, self.sim.friction_scale_max) != (1.0, 1.0)
+        if varied and not self.varies_friction:
+            raise ValueError(f"the {self.name} problem does not vary the floor friction: leave "
+                             "--friction-scale-min and --friction-scale-max at 1")
         self._derive(objectives=objectives.check_names(self.objectives))
         mj_model = self.robot.compile()
         self._derive(mj_model=mj_model, layout=Layout.from_model(self.robot, mj_model),

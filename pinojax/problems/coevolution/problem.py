@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from pinojax import gait, morphology, replay, rollout
-from pinojax.config import MJCF_INTEGRATORS, SimConfig
+from pinojax.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
@@ -144,9 +144,6 @@ class CoevolutionProblem(RobotProblem):
     varies_friction = False  # its conditions are pushes alone
 
     def __post_init__(self):
-        if (self.sim.friction_scale_min, self.sim.friction_scale_max) != (1.0, 1.0):
-            raise ValueError("the coevolution problem does not vary the floor friction: leave "
-                             "--friction-scale-min and --friction-scale-max at 1")
         self._build_robot()
         self._derive(index=self.robot.morphology_index(self.mj_model),
                      controller=cpg_walker.make(self.layout.joint_low, self.layout.joint_high))

@@ -43,7 +43,8 @@ import mujoco
 import numpy as np
 
 from pinojax import gait, objectives, replay, rollout
-from pinojax.config import MJCF_INTEGRATORS, GAConfig, RunConfig, SimConfig
+from pinojax.config import GAConfig, RunConfig
+from pinojax.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout
