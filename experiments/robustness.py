@@ -1,5 +1,5 @@
 """Evolved bipeds in the C engine under conditions they were not evolved on: a longer episode,
-pushes from four directions and, when asked, slopes.
+pushes from four directions and, when asked, slopes and other link masses.
 
     python experiments/robustness.py experiments/results/walkers --json robust.json
     python experiments/robustness.py OUT_A OUT_B --problem coevolution coevolution_paper_body
@@ -10,7 +10,10 @@ recorded there (the defaults where it records none) and an episode of --episode-
 changes the root's horizontal velocity by --push-m-s at --push-at-s towards +x (forward), -x,
 +y (left) and -y; with --slope-deg A also unpushed on a floor descending along +x by A
 (downhill) and by -A (uphill), simulated as gravity tilted by that angle (`rollout.slope_gravity`,
-as the evolution's `--slope-max-deg` conditions). An episode *survives* when it runs to its end without a fall, stall or
+as the evolution's `--slope-max-deg` conditions); with --mass-scale F and --mass-draws N also
+unpushed with each link's mass and inertia scaled by a factor in [1 - F, 1 + F], N draws from
+--mass-seed (`mass_draws`: the same N bodies for every folder and seed; as the evolution's
+`--mass-scale-max`, `replay.scale_masses`). An episode *survives* when it runs to its end without a fall, stall or
 divergence; it *walks* as `pinojax.gait.walks` says. The table gives, per folder and condition,
 the share of seeds that survive and walk and the forward distance (mean +- std over seeds);
 --json writes every episode.
@@ -32,18 +35,29 @@ CONDITIONS = {"unpushed": (None, 0), "push +x": ((1.0, 0.0), 0), "push -x": ((-1
               "push +y": ((0.0, 1.0), 0), "push -y": ((0.0, -1.0), 0),
               "downhill": (None, 1), "uphill": (None, -1)}
 SLOPED = ("downhill", "uphill")
+MASSES = "masses"  # conditions "masses 0", "masses 1", ...: the rows of `mass_draws`
+
+
+def mass_draws(nbody: int, count: int, scale: float, seed: int) -> np.ndarray:
+    """(count, nbody) factors on each body's mass and inertia, uniform in [1 - scale,
+    1 + scale], the world's (body 0) 1: the held-out link masses, the same for any robot of
+    `nbody` bodies."""
+    factors = np.random.default_rng(seed).uniform(1 - scale, 1 + scale, (count, nbody))
+    factors[:, 0] = 1.0
+    return factors
 
 
 def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
-    size m/s, push time s, slope deg) -> its row."""
+    size m/s, push time s, slope deg, (mass scale, mass seed, mass draws)) -> its row."""
     from pinojax import gait, problems
     from pinojax.config import RunConfig
     from pinojax.io import mjcf
     from pinojax.rollout import Push
     from pinojax.sim_config import SimConfig
 
-    folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg = job
+    (folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg,
+     (mass_scale, mass_seed, mass_count)) = job
     genome = json.loads((seed_dir / "genome.json").read_text())
     model = mjcf.load_model(seed_dir / "robot.xml")
     try:
@@ -52,12 +66,19 @@ def episode(job: tuple) -> dict:
         sim = SimConfig()
     sim = dataclasses.replace(sim, episode_s=episode_s)
     problem = problems.make(RunConfig(sim=sim, problem=problem_name))
-    direction, slope_sign = CONDITIONS[condition]
+    masses = None
+    if condition.startswith(MASSES):
+        direction, slope_sign = None, 0
+        masses = mass_draws(model.nbody, mass_count, mass_scale, mass_seed)[
+            int(condition.split()[1])]
+    else:
+        direction, slope_sign = CONDITIONS[condition]
     push = None if direction is None else Push(
         time_s=np.float64(push_at_s), velocity_m_s=push_m_s * np.asarray(direction))
     _, tally = problem.native_episode(np.asarray(genome["genes"]), mj_model=model,
                                       until_stopped=True, push=push,
-                                      slope_rad=float(np.deg2rad(slope_sign * slope_deg)))
+                                      slope_rad=float(np.deg2rad(slope_sign * slope_deg)),
+                                      mass_scale=masses)
     m = tally.metrics
     survived = not (bool(m.fell) or bool(m.stalled) or bool(m.diverged))
     return {"folder": str(folder), "seed": seed_dir.name, "condition": condition,
@@ -71,7 +92,7 @@ def table(rows: list[dict]) -> str:
     lines = ["| folder | condition | seeds | survive | walk | forward m (mean +- std) |",
              "|---|---|---|---|---|---|"]
     for folder in dict.fromkeys(r["folder"] for r in rows):
-        for condition in CONDITIONS:
+        for condition in dict.fromkeys(r["condition"] for r in rows):
             group = [r for r in rows if r["folder"] == folder and r["condition"] == condition]
             if not group:
                 continue
@@ -86,6 +107,13 @@ def table(rows: list[dict]) -> str:
                          f"{sum(r['walks'] for r in pushed)} | "
                          f"{np.mean([r['forward_m'] for r in pushed]):.3f} +- "
                          f"{np.std([r['forward_m'] for r in pushed]):.3f} |")
+        massed = [r for r in rows if r["folder"] == folder and r["condition"].startswith(MASSES)]
+        if massed:
+            lines.append(f"| {folder} | all masses | {len(massed)} | "
+                         f"{sum(r['survived'] for r in massed)} | "
+                         f"{sum(r['walks'] for r in massed)} | "
+                         f"{np.mean([r['forward_m'] for r in massed]):.3f} +- "
+                         f"{np.std([r['forward_m'] for r in massed]):.3f} |")
     return "\n".join(lines)
 
 
@@ -99,6 +127,12 @@ def main(argv=None) -> int:
     parser.add_argument("--push-at-s", type=float, default=2.5)
     parser.add_argument("--slope-deg", type=float, default=0.0,
                         help="also walk downhill and uphill at this slope [deg] (0: flat only)")
+    parser.add_argument("--mass-scale", type=float, default=0.0,
+                        help="also walk with the links' masses scaled by up to this fraction")
+    parser.add_argument("--mass-draws", type=int, default=4,
+                        help="how many draws of the link masses (with --mass-scale)")
+    parser.add_argument("--mass-seed", type=int, default=1000,
+                        help="the seed of those draws (not one the evolution used)")
     parser.add_argument("--workers", type=int, default=2, help="processes (1: this one)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
@@ -108,7 +142,12 @@ def main(argv=None) -> int:
         parser.error("need --episode-s > 0, --push-m-s >= 0 and 0 <= --push-at-s < --episode-s")
     if not 0 <= args.slope_deg <= 45:
         parser.error(f"--slope-deg must be in [0, 45], got {args.slope_deg}")
+    if not (0 <= args.mass_scale < 1 and args.mass_draws >= 1):
+        parser.error("need 0 <= --mass-scale < 1 and --mass-draws >= 1")
     conditions = [c for c in CONDITIONS if args.slope_deg or c not in SLOPED]
+    if args.mass_scale:
+        conditions += [f"{MASSES} {k}" for k in range(args.mass_draws)]
+    masses = (args.mass_scale, args.mass_seed, args.mass_draws)
     names = args.problem * len(args.folders) if len(args.problem) == 1 else args.problem
     jobs = []
     for folder, name in zip(args.folders, names):
@@ -116,7 +155,7 @@ def main(argv=None) -> int:
         if not seeds:
             parser.error(f"{folder} holds no seed-<k>/genome.json")
         jobs += [(folder, s.parent, name, c, args.episode_s, args.push_m_s, args.push_at_s,
-                  args.slope_deg) for s in seeds for c in conditions]
+                  args.slope_deg, masses) for s in seeds for c in conditions]
     if args.workers < 1:
         parser.error("--workers must be at least 1")
     rows = []
@@ -135,7 +174,10 @@ def main(argv=None) -> int:
     if args.json:
         args.json.write_text(json.dumps({"episode_s": args.episode_s, "push_m_s": args.push_m_s,
                                          "push_at_s": args.push_at_s,
-                                         "slope_deg": args.slope_deg, "rows": rows,
+                                         "slope_deg": args.slope_deg,
+                                         "mass_scale": args.mass_scale,
+                                         "mass_draws": args.mass_draws,
+                                         "mass_seed": args.mass_seed, "rows": rows,
                                          "table": text}, indent=2))
     return 0
 

@@ -118,11 +118,30 @@ def native_summary(tally: episode.Tally, sim: SimConfig) -> dict:
     return summary
 
 
+def scale_masses(model: mujoco.MjModel, factor) -> None:
+    """Scale each body's mass and inertia by `factor` (nbody,) in place, and derive again what
+    MuJoCo's compiler derives from them: `mj_setConst` (subtree masses, inverse weights) and
+    the mean inertia, trace(M(qpos0)) / nv, which `mj_setConst` leaves as compiled
+    (`pinojax.morphology.derived_constants` is the same rule in MJX)."""
+    factor = np.asarray(factor, np.float64)
+    model.body_mass[:] *= factor
+    model.body_inertia[:] *= factor[:, None]
+    data = mujoco.MjData(model)
+    mujoco.mj_setConst(model, data)
+    data.qpos[:] = model.qpos0
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_crb(model, data)
+    mass_matrix = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass_matrix)
+    model.stat.meaninertia = np.trace(mass_matrix) / model.nv
+
+
 def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
                    controller: Controller, params, joint_angles_rad, root_velocity_m_s, *,
                    kp: float, kd: float, torque_limit: float, steps: int | None = None,
                    until_stopped: bool = False, push=None, slope_rad: float = 0.0,
-                   friction_scale: float = 1.0):
+                   friction_scale: float = 1.0, mass_scale=None):
     """`native_trajectory` plus the episode's tally: (record of (T, ...) arrays,
     `pinojax.episode.Tally` whose `metrics` are the episode's).
 
@@ -133,14 +152,18 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     `rollout.simulate` does (the metrics are the same, the record shorter). `push` (a
     `rollout.Push` of one robot, NumPy or JAX) changes the root's horizontal velocity at the
     first control step at or after its time, as in the rollout. `slope_rad` tilts gravity as
-    a floor descending along +x by that angle would (`rollout.slope_gravity`), and
-    `friction_scale` scales every geom's sliding friction, as the evolution's conditions do.
+    a floor descending along +x by that angle would (`rollout.slope_gravity`),
+    `friction_scale` scales every geom's sliding friction, and `mass_scale` (nbody,) each
+    body's mass and inertia (then `mj_setConst` derives the model's constants again, as
+    `pinojax.morphology.derived_constants` does in MJX), as the evolution's conditions do.
     """
     model = with_options(mj_model, sim)  # a copy: the caller's model is left as it was
     if slope_rad:
         model.opt.gravity[:] = slope_gravity(np, model.opt.gravity.copy(), slope_rad)
     if friction_scale != 1.0:
         model.geom_friction[:, 0] *= friction_scale
+    if mass_scale is not None:
+        scale_masses(model, mass_scale)
     data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
                                 sim.initial_penetration_m)
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]

@@ -89,9 +89,13 @@ class SimConfig:
     direction) by a uniform random angle between -this and this [deg] (negative: uphill),
     simulated as gravity tilted by that angle about the lateral axis, which on a rigid plane
     is the same physics (distances are then measured along the floor). 0: flat."""
+    mass_scale_max: float = 0.0
+    """During evolution every episode's robot has each link's mass and inertia scaled by its
+    own uniform random factor in [1 - this, 1 + this] (0.1: +-10 %), with the constants MuJoCo
+    derives from them recomputed, as a robot built that way would be. 0: the robot's own."""
     conditions_seed: int = -1
     """>= 0: every generation is evaluated under one fixed set of conditions (the pushes,
-    frictions and slopes above, `episodes_per_genome` of them), drawn from this seed: the same
+    frictions, slopes and link masses above, `episodes_per_genome` of them), drawn from this seed: the same
     for every genome, every generation and after a resume (a robustness set). -1: a new draw
     of the conditions each generation."""
     episodes_per_genome: int = 1
@@ -173,7 +177,7 @@ class SimConfig:
 
 #: SimConfig fields added after run folders had been saved without them.
 ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
-                "episodes_per_genome", "slope_max_deg", "conditions_seed")
+                "episodes_per_genome", "slope_max_deg", "conditions_seed", "mass_scale_max")
 _SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
 
 SIM_RANGES = {
@@ -190,6 +194,7 @@ SIM_RANGES = {
     "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
     "friction_scale_max": (0.01, 100.0), "episodes_per_genome": (1, 10**4),
     "slope_max_deg": (0.0, 45.0), "conditions_seed": (-1, 2**31 - 1),
+    "mass_scale_max": (0.0, 0.9),
 }
 """The closed range every numeric SimConfig field must lie in (finite, physically sane, and
 countable by the rollout's int32 counters)."""

@@ -1,4 +1,5 @@
-"""The conditions a population is evaluated under: a fixed, seeded set, and slopes."""
+"""The conditions a population is evaluated under: a fixed, seeded set, slopes and link
+masses."""
 
 import dataclasses
 
@@ -9,7 +10,7 @@ import pytest
 
 from pinojax import evolve, rollout
 from pinojax.problems import coevolution
-from pinojax.problems.robot import Perturbation, sloped
+from pinojax.problems.robot import Perturbation, massed, sloped
 from pinojax.sim_config import SimConfig
 
 SLOPED = SimConfig(slope_max_deg=5.0, episodes_per_genome=3)
@@ -65,3 +66,51 @@ def test_sloped_models_carry_one_gravity_a_robot():
 def test_a_slope_out_of_range_is_a_one_line_error(value):
     with pytest.raises(ValueError, match="slope_max_deg"):
         SimConfig(slope_max_deg=value)
+
+
+MASSED = SimConfig(mass_scale_max=0.1, episodes_per_genome=2)
+
+
+def test_link_masses_are_drawn_within_the_range_one_factor_a_body():
+    """`mass_scale_max`: a factor in [0.9, 1.1] for each body but the world's (1), the same
+    for every genome of the generation, with the pushes those of the unmassed conditions."""
+    drawn = _conditions(MASSED, 0)
+    problem = coevolution.problem_for(SimConfig())
+    assert drawn.mass_scale.shape == (4, 2, problem.model.nbody)
+    assert np.all(drawn.mass_scale[..., 0] == 1.0)
+    bodies = drawn.mass_scale[..., 1:]
+    assert np.all((bodies >= 0.9) & (bodies <= 1.1)) and np.ptp(bodies[0, 0]) > 0.02
+    np.testing.assert_array_equal(drawn.mass_scale, np.broadcast_to(drawn.mass_scale[:1],
+                                                                    drawn.mass_scale.shape))
+    plain = _conditions(dataclasses.replace(MASSED, mass_scale_max=0.0), 0)
+    np.testing.assert_array_equal(plain.velocity_m_s, drawn.push.velocity_m_s)
+
+
+def test_massed_models_scale_each_body_and_derive_its_constants_again():
+    """Doubling every link doubles the subtree masses and lowers every inverse weight (less
+    than by half: the motors' armature is not scaled) and raises the mean inertia; factors of
+    one give the model's own constants back. (That they are MuJoCo's own for any factors is
+    tests/test_physics.py's.)"""
+    problem = coevolution.problem_for(SimConfig())
+    model, nbody = problem.model, problem.model.nbody
+    factors = jnp.stack([jnp.ones(nbody), jnp.full(nbody, 2.0).at[0].set(1.0)])
+    models, axes = massed(model, None, factors)
+    assert axes.body_mass == 0 and axes.body_invweight0 == 0 and axes.stat.meaninertia == 0
+    same, double = (jax.tree_util.tree_map(lambda a, x, i=i: x if a is None else x[i], axes,
+                                           models, is_leaf=lambda a: a is None)
+                    for i in range(2))
+    for name in ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0",
+                 "dof_invweight0"):
+        np.testing.assert_allclose(getattr(same, name), getattr(model, name), rtol=1e-5,
+                                   atol=1e-6, err_msg=name)
+    np.testing.assert_allclose(double.body_subtreemass, 2 * model.body_subtreemass, rtol=1e-6)
+    assert np.all(np.asarray(double.dof_invweight0) < np.asarray(model.dof_invweight0))
+    assert np.all(np.asarray(double.dof_invweight0) > np.asarray(model.dof_invweight0) / 2)
+    assert float(same.stat.meaninertia) == pytest.approx(float(model.stat.meaninertia), 1e-5)
+    assert float(double.stat.meaninertia) > 1.5 * float(model.stat.meaninertia)
+
+
+@pytest.mark.parametrize("value", [-0.1, 0.95, float("nan")])
+def test_a_mass_range_out_of_range_is_a_one_line_error(value):
+    with pytest.raises(ValueError, match="mass_scale_max"):
+        SimConfig(mass_scale_max=value)

@@ -97,6 +97,44 @@ def test_a_slope_is_replayed_as_simulated_and_tips_a_standing_robot_downhill(
     assert downhill - (flat["com_m"][499, 0] - flat["com_m"][0, 0]) > 0.01, downhill
 
 
+def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn):
+    """Each link's mass and inertia scaled (`problems.robot.massed`, the conditions of
+    `SimConfig.mass_scale_max`): the constants MJX derives again are the C engine's after
+    `mj_setConst`, and the falling robot's MJX episode and its replay under the same masses
+    agree as with the robot's own masses, which give another episode."""
+    from pinojax.problems.robot import massed
+
+    edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
+    scale = np.random.default_rng(0).uniform(0.9, 1.1, edited.nbody)
+    scale[0] = 1.0
+    models, axes = massed(edited, None, jnp.asarray(scale)[None])
+    heavy = jax.tree_util.tree_map(lambda a, x: x if a is None else x[0], axes, models,
+                                   is_leaf=lambda a: a is None)
+    native_model = BIPED10.compile(LENGTHS)
+    replay.scale_masses(native_model, scale)
+    unscaled = BIPED10.compile(LENGTHS)
+    replay.scale_masses(unscaled, np.ones(edited.nbody))  # the compiler's own constants back
+    assert unscaled.stat.meaninertia == pytest.approx(BIPED10.compile(LENGTHS).stat.meaninertia,
+                                                      1e-12)
+    for name in ("body_subtreemass", "body_invweight0", "dof_invweight0"):
+        np.testing.assert_allclose(np.asarray(getattr(heavy, name)), getattr(native_model, name),
+                                   rtol=1e-9, err_msg=name)
+    assert float(heavy.stat.meaninertia) == pytest.approx(native_model.stat.meaninertia, 1e-9)
+
+    params = controller_params(1.2, 1.0, 0.2, 0.5)
+    joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]
+    initial = rollout.InitialState(jnp.asarray(joints), jnp.asarray([1.0, 0.2]))
+    record, _ = trajectory_fn(heavy, params, initial)
+    native, _ = replay.native_episode(
+        BIPED10.compile(LENGTHS), biped["layout"], PHYSICS_SIM, biped["controller"], params,
+        joints, np.array([1.0, 0.2]), steps=500, mass_scale=scale, **biped["pd"])
+    ours = np.asarray(record["qpos"])[:500]
+    assert np.max(np.abs(ours - native["qpos"])) <= 1e-6
+    own, _ = records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints,
+                                    [1.0, 0.2], steps=500)
+    assert np.max(np.abs(own["qpos"] - ours)) > 1e-4
+
+
 @pytest.fixture(scope="module")
 def batches(biped, nominal_mjx):
     """Five robots: standing, pushed over at the start, NaN start, walking gait, standing and

@@ -49,11 +49,11 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
     walkers = WALKER.parent
     out = tmp_path / "robust.json"
     assert robustness.main([str(walkers), "--episode-s", "0.1", "--push-at-s", "0.05",
-                            "--push-m-s", "0.3", "--slope-deg", "10", "--workers", "1",
-                            "--json", str(out)]) == 0
+                            "--push-m-s", "0.3", "--slope-deg", "10", "--mass-scale", "0.5",
+                            "--mass-draws", "2", "--workers", "1", "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     seeds = len(list(walkers.glob("seed-*/genome.json")))
-    assert len(report["rows"]) == seeds * 7
+    assert len(report["rows"]) == seeds * 9
     rows = {(r["seed"], r["condition"]): r for r in report["rows"]}
     # A push forward carries the robot farther than no push in the same 0.1 s, one back less;
     # so does a floor that descends along +x, and one that rises.
@@ -62,7 +62,13 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
                 > rows[seed, "push -x"]["forward_m"])
         assert (rows[seed, "downhill"]["forward_m"] > rows[seed, "unpushed"]["forward_m"]
                 > rows[seed, "uphill"]["forward_m"])
+        # Other link masses move the robot otherwise than its own, and each draw differently
+        masses = [rows[seed, f"masses {k}"]["forward_m"] for k in range(2)]
+        assert len({*masses, rows[seed, "unpushed"]["forward_m"]}) == 3
     assert "| all pushes |" in capsys.readouterr().out
+    draws = robustness.mass_draws(11, 2, 0.5, 1000)
+    assert np.all(draws[:, 0] == 1) and np.all((draws >= 0.5) & (draws <= 1.5))
+    np.testing.assert_array_equal(draws, robustness.mass_draws(11, 2, 0.5, 1000))
     with pytest.raises(SystemExit) as stop:
         robustness.main([str(walkers), "--push-at-s", "20"])
     assert stop.value.code == 2

@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import objectives, rollout
+from pinojax import morphology, objectives, rollout
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
 from pinojax.sim_config import SimConfig
@@ -40,11 +40,12 @@ from pinojax.sim_config import SimConfig
 @dataclasses.dataclass(frozen=True)
 class Perturbation:
     """The conditions of N episodes (a leading (N,) axis): a push, a floor friction and, where
-    `SimConfig.slope_max_deg` is set, a slope."""
+    `SimConfig.slope_max_deg` and `mass_scale_max` are set, a slope and the links' masses."""
 
     push: rollout.Push            # (N,) pushes
     friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
     slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
+    mass_scale: jax.Array | None = None  # (N, nbody) factor on each body's mass and inertia
 
 
 def _unbatched(models, in_axes):
@@ -60,6 +61,25 @@ def scaled_friction(models, in_axes, scale):
     friction = models.geom_friction if in_axes.geom_friction == 0 else models.geom_friction[None]
     return (models.tree_replace({"geom_friction": friction * factor}),
             in_axes.tree_replace({"geom_friction": 0}))
+
+
+def massed(models, in_axes, scale):
+    """Models (N,) whose bodies' masses and inertias are scaled by `scale` (N, nbody), with
+    the constants MuJoCo derives from them recomputed (`morphology.derived_constants`, as
+    `mj_setConst` does for the C engine's replay), and their in_axes (in: None where nothing
+    is batched yet)."""
+    in_axes = _unbatched(models, in_axes)
+
+    def one(model, factor):
+        model = model.tree_replace({"body_mass": model.body_mass * factor,
+                                    "body_inertia": model.body_inertia * factor[:, None]})
+        return {"body_mass": model.body_mass, "body_inertia": model.body_inertia,
+                **morphology.derived_constants(model)}
+
+    fields = jax.vmap(one, in_axes=(in_axes, 0))(models, scale)
+    meaninertia = fields.pop("meaninertia")
+    models = models.tree_replace({**fields, "stat.meaninertia": meaninertia})
+    return models, in_axes.tree_replace({name: 0 for name in (*fields, "stat.meaninertia")})
 
 
 def sloped(models, in_axes, slope_rad):
@@ -114,7 +134,8 @@ class RobotProblem:
     def sample_conditions(self, key: jax.Array, count: int):
         """Random conditions of `count` genomes' evaluation: pushes as `SimConfig.push_max_m_s`
         says and, where the problem `varies_friction`, floor frictions scaled uniformly between
-        `friction_scale_min` and `_max` (a `Perturbation`); None when nothing varies. A
+        `friction_scale_min` and `_max`, slopes (`slope_max_deg`) and link masses
+        (`mass_scale_max`) where set (a `Perturbation`); None when nothing varies. A
         leading (count,) axis, one draw a genome; with `SimConfig.episodes_per_genome` K > 1,
         (count, K): the same K draws for every genome. With `SimConfig.conditions_seed` >= 0
         the draws come from that seed, whatever `key` is: one fixed set for every generation."""
@@ -131,14 +152,15 @@ class RobotProblem:
         """`count` independent draws of the conditions (leading (count,) axis), or None."""
         sim, dtype = self.sim, self.dtype
         pushed, sloped = sim.push_max_m_s > 0, sim.slope_max_deg > 0
+        floor_or_body = sloped or sim.mass_scale_max > 0
         if self.varies_friction:
             low, high = sim.friction_scale_min, sim.friction_scale_max
-            if not pushed and low == high == 1.0 and not sloped:
+            if not pushed and low == high == 1.0 and not floor_or_body:
                 return None
             key_push, key_friction = jax.random.split(key)
             friction = jax.random.uniform(key_friction, (count,), dtype, low, high)
         else:
-            if not sloped:
+            if not floor_or_body:
                 return rollout.random_pushes(key, count, sim, dtype) if pushed else None
             key_push, friction = key, jnp.ones((count,), dtype)
         push = (rollout.random_pushes(key_push, count, sim, dtype) if pushed
@@ -147,7 +169,13 @@ class RobotProblem:
         if sloped:  # its own stream: the other draws are those of a flat floor
             most = jnp.deg2rad(jnp.asarray(sim.slope_max_deg, dtype))
             slope = jax.random.uniform(jax.random.fold_in(key, 2), (count,), dtype, -most, most)
-        return Perturbation(push=push, friction_scale=friction, slope_rad=slope)
+        mass = None
+        if sim.mass_scale_max > 0:  # one factor a body (the world's stays 1), its own stream
+            low, high = 1.0 - sim.mass_scale_max, 1.0 + sim.mass_scale_max
+            mass = jax.random.uniform(jax.random.fold_in(key, 3), (count, self.model.nbody),
+                                      dtype, low, high).at[:, 0].set(1.0)
+        return Perturbation(push=push, friction_scale=friction, slope_rad=slope,
+                            mass_scale=mass)
 
     def evaluate(self, population: jax.Array, conditions=None) -> rollout.EpisodeMetrics:
         """Episode metrics of a population (P, G): one batched MJX rollout, each robot under
@@ -174,6 +202,8 @@ class RobotProblem:
                                                   conditions.friction_scale.astype(self.dtype))
             if conditions.slope_rad is not None:
                 models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
+            if conditions.mass_scale is not None:
+                models, in_axes = massed(models, in_axes, conditions.mass_scale.astype(self.dtype))
         metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
                                               push)
         metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)

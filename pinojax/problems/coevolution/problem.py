@@ -335,7 +335,7 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
                   steps: int | None = None, until_stopped: bool = False,
                   tolerance: float | None = None, problem: CoevolutionProblem | None = None,
                   push: rollout.Push | None = None, slope_rad: float = 0.0,
-                  friction_scale: float = 1.0):
+                  friction_scale: float = 1.0, mass_scale=None):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), the episode's
     tally, whose `metrics` are its `EpisodeMetrics`).
 
@@ -344,14 +344,16 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     is the MJX rollout with the physics swapped. `steps` control steps (default: the episode).
     `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
     `problem` decodes the genome (default: the co-evolution's, `problem_for(sim)`); `push`
-    shoves the robot once, as in the rollout, `slope_rad` tilts the floor and `friction_scale`
-    scales its friction (`pinojax.replay.native_episode`).
+    shoves the robot once, as in the rollout, `slope_rad` tilts the floor, `friction_scale`
+    scales its friction and `mass_scale` (nbody,) the links' masses
+    (`pinojax.replay.native_episode`).
     See `pinojax.replay.native_episode` for the record and the metrics.
     """
     problem = problem_for(sim) if problem is None else problem  # built outside the x64 context
     pushed = None if push is None else (float(np.asarray(push.time_s)),
                                         tuple(np.asarray(push.velocity_m_s, float).tolist()))
-    key = (problem.name, pushed, float(slope_rad), float(friction_scale),
+    masses = None if mass_scale is None else tuple(np.asarray(mass_scale, float).tolist())
+    key = (problem.name, pushed, float(slope_rad), float(friction_scale), masses,
            *_replay_key(genes, sim, mj_model, steps, tolerance))
     full = sim.control_steps if steps is None else steps
     for stopped in ((until_stopped,) if until_stopped else (False, True)):
@@ -373,7 +375,7 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
             until_stopped=until_stopped, push=push, slope_rad=slope_rad,
-            friction_scale=friction_scale, **problem.pd_gains)
+            friction_scale=friction_scale, mass_scale=mass_scale, **problem.pd_gains)
     _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
     while len(_RECENT_REPLAYS) > 4:
         del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]

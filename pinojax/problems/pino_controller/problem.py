@@ -157,11 +157,12 @@ class PinoControllerProblem(RobotProblem):
 
     def native_episode(self, genes, *, mj_model: mujoco.MjModel | None = None,
                        until_stopped: bool = False, steps: int | None = None, push=None,
-                       slope_rad: float = 0.0, friction_scale: float = 1.0):
+                       slope_rad: float = 0.0, friction_scale: float = 1.0, mass_scale=None):
         """One controller (G,) in the C engine (float64; `mj_model`, e.g. a run's
         best/robot.xml, or the robot): (record of (T, ...), the episode's tally), pushed once
         where `push` says (a `rollout.Push`), on a floor of `slope_rad` and `friction_scale`,
-        as `pinojax.replay.native_episode` steps it."""
+        its links' masses scaled by `mass_scale` (nbody,) if given, as
+        `pinojax.replay.native_episode` steps it."""
         mj_model = self.mj_model if mj_model is None else mj_model
         with jax.enable_x64(True):
             params = self.decode(jnp.asarray(genes, jnp.float64))
@@ -170,7 +171,8 @@ class PinoControllerProblem(RobotProblem):
                 mj_model, Layout.from_model(self.robot, mj_model), self.sim, self.controller,
                 params, self.posture_rad, np.zeros(2), kp=kp, kd=kd,
                 torque_limit=self.robot.spec.torque_limits_nm(), until_stopped=until_stopped,
-                steps=steps, push=push, slope_rad=slope_rad, friction_scale=friction_scale)
+                steps=steps, push=push, slope_rad=slope_rad, friction_scale=friction_scale,
+                mass_scale=mass_scale)
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of controllers (F, G): how each unpushed episode ends and its
