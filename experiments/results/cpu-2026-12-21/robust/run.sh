@@ -20,3 +20,18 @@ for d in masses_candidates start_rows; do
   python experiments/robustness.py /tmp/robust/$d --mass-scale 0.1 --mass-draws 4 \
     --json $R/${d}_15s.json
 done
+# A harder set once the first is at its cap: 15 generations more from that run's final
+# population, four 8-s episodes with pushes up to 0.15 m/s (conditions_seed 1)
+python experiments/coevolve.py --pop 32 --generations 15 \
+  --initial-population $R/run_masses/population.json --episode-s 8 --push-max-m-s 0.15 \
+  --mass-scale-max 0.1 --episodes-per-genome 4 --conditions-seed 1 --no-render --no-progress \
+  --out /tmp/robust/run_harder
+python $R/export_candidates.py /tmp/robust/run_harder /tmp/robust/harder_candidates
+# The held-out pushes at twice the size (0.08 m/s at 2.5 s, four directions, 15 s)
+for d in experiments/results/walkers /tmp/robust/masses_candidates /tmp/robust/harder_candidates; do
+  python experiments/robustness.py $d --push-m-s 0.08 --json $R/$(basename $d)_15s_push008.json
+done
+# The sets evolved on: their pushes (size, time, direction) and the range of their mass factors
+python $R/conditions.py
+python experiments/robustness.py /tmp/robust/harder_candidates --mass-scale 0.1 --mass-draws 4 \
+  --json $R/harder_candidates_15s.json
