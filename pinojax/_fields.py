@@ -21,7 +21,6 @@ def check_ranges(config, ranges: dict) -> None:
             raise ValueError(f"{name} must be a number in [{low}, {high}], got {value}")
 
 
-
 def aliases(*names):
     """A field's extra command-line spellings, besides the one generated from its name."""
     return tyro.conf.arg(aliases=names)

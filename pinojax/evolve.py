@@ -46,10 +46,6 @@ class EvolutionState:
     genomes and their fitness); empty for the single-objective GA."""
 
 
-def _algorithm(ga: GAConfig, algorithm):
-    return algorithms.get(ga.algorithm) if algorithm is None else algorithm
-
-
 def init_state(key: jax.Array, population_size: int, genome_size: int,
                num_objectives: int = 1, ga: GAConfig | None = None,
                algorithm: algorithms.Algorithm | None = None) -> EvolutionState:
@@ -57,7 +53,7 @@ def init_state(key: jax.Array, population_size: int, genome_size: int,
     the algorithm (`algorithm`, else the one `ga.algorithm` names; none without `ga`)."""
     population = jax.random.uniform(jax.random.fold_in(key, _INIT_STREAM),
                                     (population_size, genome_size))
-    archive = {} if ga is None else _algorithm(ga, algorithm).init(
+    archive = {} if ga is None else algorithms.get(ga.algorithm, algorithm).init(
         population_size, genome_size, num_objectives, population.dtype, ga)
     return EvolutionState(population=population, archive=archive,
                           fitness=jnp.full((population_size, num_objectives), -jnp.inf,
@@ -166,7 +162,7 @@ def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, 
         evaluated = problem.fitness(metrics)  # (P, K)
     with jax.named_scope("breed"):
         key = jax.random.fold_in(state.key, state.generation)
-        bred = _algorithm(ga, algorithm).step(key, state, evaluated, ga)
+        bred = algorithms.get(ga.algorithm, algorithm).step(key, state, evaluated, ga)
     fitness = bred.fitness  # (P, K), elites' as kept
     log = fitness_summary(fitness, problem.objectives)
     if len(problem.objectives) > 1:

@@ -237,7 +237,7 @@ def compiled_step(problem, ga: GAConfig, seeds: int, devices: int = 1, algorithm
     """The compiled generation step of `seeds` runs of `problem` bred by `algorithm` (default:
     the one `ga.algorithm` names) (`evolve.seeds_generation_step`, optionally sharded over
     `devices`) and its CompileTime; cached per (problem, algorithm, GA sizes)."""
-    algorithm = algorithms.get(ga.algorithm) if algorithm is None else algorithm
+    algorithm = algorithms.get(ga.algorithm, algorithm)
     key = (problem, algorithm, jax.tree_util.tree_structure(ga), seeds, devices)
     if key in _COMPILED:
         compiled, seconds = _COMPILED[key]

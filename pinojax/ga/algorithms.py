@@ -223,8 +223,11 @@ def register(algorithm: Algorithm) -> None:
     ALGORITHMS_BY_NAME[algorithm.name] = algorithm
 
 
-def get(name: str) -> Algorithm:
-    """The algorithm called `name`; a one-line ValueError naming the choices otherwise."""
+def get(name: str, given: Algorithm | None = None) -> Algorithm:
+    """The algorithm `given`, else the one called `name`; a one-line ValueError naming the
+    choices when there is none of that name."""
+    if given is not None:
+        return given
     try:
         return ALGORITHMS_BY_NAME[name]
     except KeyError:

@@ -412,7 +412,7 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
     _remove_tree(staging)
     try:
         best = _write_results_into(staging, problem, state, history, config, screen,
-                                   algorithm or algorithms.get(config.ga.algorithm))
+                                   algorithms.get(config.ga.algorithm, algorithm))
         _faults.point("results:staged")
         _publish(out_dir, staging, generation)
     except OSError as error:  # a full disk, say: the message names the folder and the way on

@@ -70,16 +70,21 @@ def massed(models, in_axes, scale):
     is batched yet)."""
     in_axes = _unbatched(models, in_axes)
 
-    def one(model, factor):
-        model = model.tree_replace({"body_mass": model.body_mass * factor,
-                                    "body_inertia": model.body_inertia * factor[:, None]})
-        return {"body_mass": model.body_mass, "body_inertia": model.body_inertia,
-                **morphology.derived_constants(model)}
+    def one(model, factor):  # only the fields that change, so only they carry the robot axis
+        edited = morphology.edit_model(model, {
+            "body_mass": model.body_mass * factor,
+            "body_inertia": model.body_inertia * factor[:, None]})
+        return {name: getattr(edited, name) for name in _MASS_FIELDS} | {
+            "stat.meaninertia": edited.stat.meaninertia}
 
     fields = jax.vmap(one, in_axes=(in_axes, 0))(models, scale)
-    meaninertia = fields.pop("meaninertia")
-    models = models.tree_replace({**fields, "stat.meaninertia": meaninertia})
-    return models, in_axes.tree_replace({name: 0 for name in (*fields, "stat.meaninertia")})
+    return models.tree_replace(fields), in_axes.tree_replace({name: 0 for name in fields})
+
+
+#: What scaling the links' masses changes: the masses and inertias and what MuJoCo derives
+#: from them (`morphology.edit_model`; the mean inertia besides).
+_MASS_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0",
+                "dof_invweight0")
 
 
 def sloped(models, in_axes, slope_rad):
