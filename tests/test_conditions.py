@@ -96,9 +96,7 @@ def test_massed_models_scale_each_body_and_derive_its_constants_again():
     factors = jnp.stack([jnp.ones(nbody), jnp.full(nbody, 2.0).at[0].set(1.0)])
     models, axes = massed(model, None, factors)
     assert axes.body_mass == 0 and axes.body_invweight0 == 0 and axes.stat.meaninertia == 0
-    same, double = (jax.tree_util.tree_map(lambda a, x, i=i: x if a is None else x[i], axes,
-                                           models, is_leaf=lambda a: a is None)
-                    for i in range(2))
+    same, double = (rollout._take(models, axes, i) for i in range(2))
     for name in ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0",
                  "dof_invweight0"):
         np.testing.assert_allclose(getattr(same, name), getattr(model, name), rtol=1e-5,

@@ -108,8 +108,7 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
     scale = np.random.default_rng(0).uniform(0.9, 1.1, edited.nbody)
     scale[0] = 1.0
     models, axes = massed(edited, None, jnp.asarray(scale)[None])
-    heavy = jax.tree_util.tree_map(lambda a, x: x if a is None else x[0], axes, models,
-                                   is_leaf=lambda a: a is None)
+    heavy = rollout._take(models, axes, 0)
     native_model = BIPED10.compile(LENGTHS)
     replay.scale_masses(native_model, scale)
     unscaled = BIPED10.compile(LENGTHS)
