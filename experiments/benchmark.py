@@ -178,6 +178,7 @@ def parse_args(argv=None) -> BenchmarkConfig:
             path = path / "population.json"
         try:
             population = read_population(path, coevolution.LAYOUT)
+            population = population.reshape(-1, population.shape[-1])  # seeds' rows in turn
         except ValueError as error:
             _fail(f"--population: {error}")
     sim = dataclasses.replace(sim, chunk_s=min(sim.chunk_s, sim.episode_s))

@@ -96,7 +96,8 @@ def latest_population(run_dir: Path, config: RunConfig) -> tuple[int | None, np.
     population.json (the last population of the best seed; generation None)."""
     problem = coevolution.make(config)
     if not (run_dir / CHECKPOINTS_FOLDER).is_dir() and (run_dir / results.POPULATION).is_file():
-        return None, results.read_population(run_dir / results.POPULATION, problem.genome)
+        genes = results.read_population(run_dir / results.POPULATION, problem.genome)
+        return None, genes.reshape(-1, genes.shape[-1])
     metadata = config.fingerprint(problem.fingerprint())
     template = runner.initial_state(config, problem)
     with Checkpointer(run_dir, metadata) as checkpointer:

@@ -13,7 +13,10 @@ changes the root's horizontal velocity by --push-m-s at --push-at-s towards +x (
 as the evolution's `--slope-max-deg` conditions); with --mass-scale F and --mass-draws N also
 unpushed with each link's mass and inertia scaled by a factor in [1 - F, 1 + F], N draws from
 --mass-seed (`mass_draws`: the same N bodies for every folder and seed; as the evolution's
-`--mass-scale-max`, `replay.scale_masses`). An episode *survives* when it runs to its end without a fall, stall or
+`--mass-scale-max`, `replay.scale_masses`); with --rough-m R and --rough-draws N also unpushed
+on N rough floors whose bumps are uniform up to R (`rough_draws`: heightfields of
+`pinojax.floor`, from --rough-seed, the same N floors for every folder and seed; as the
+evolution's `--rough-max-m`, at its largest roughness). An episode *survives* when it runs to its end without a fall, stall or
 divergence; it *walks* as `pinojax.gait.walks` says. The table gives, per folder and condition,
 the share of seeds that survive and walk and the forward distance (mean +- std over seeds);
 --json writes every episode.
@@ -36,6 +39,7 @@ CONDITIONS = {"unpushed": (None, 0), "push +x": ((1.0, 0.0), 0), "push -x": ((-1
               "downhill": (None, 1), "uphill": (None, -1)}
 SLOPED = ("downhill", "uphill")
 MASSES = "masses"  # conditions "masses 0", "masses 1", ...: the rows of `mass_draws`
+ROUGH = "rough"  # conditions "rough 0", "rough 1", ...: the rows of `rough_draws`
 
 
 def mass_draws(nbody: int, count: int, scale: float, seed: int) -> np.ndarray:
@@ -47,9 +51,19 @@ def mass_draws(nbody: int, count: int, scale: float, seed: int) -> np.ndarray:
     return factors
 
 
+def rough_draws(grid, count: int, roughness_m: float, seed: int) -> np.ndarray:
+    """(count, nrow * ncol) elevation data of rough floors (`pinojax.floor.bumps`) whose bumps
+    are uniform between 0 and `roughness_m` [m]: the held-out floors, the same for any robot."""
+    from pinojax import floor
+
+    uniform = np.random.default_rng(seed).uniform(0.0, 1.0, (count, grid.size))
+    return floor.bumps(np, uniform, np.full(count, roughness_m), grid)
+
+
 def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
-    size m/s, push time s, slope deg, (mass scale, mass seed, mass draws)) -> its row."""
+    size m/s, push time s, slope deg, (mass scale, mass seed, mass draws), (roughness m,
+    rough seed, rough draws)) -> its row."""
     from pinojax import gait, problems
     from pinojax.config import RunConfig
     from pinojax.io import mjcf
@@ -57,7 +71,7 @@ def episode(job: tuple) -> dict:
     from pinojax.sim_config import SimConfig
 
     (folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg,
-     (mass_scale, mass_seed, mass_count)) = job
+     (mass_scale, mass_seed, mass_count), (rough_m, rough_seed, rough_count)) = job
     genome = json.loads((seed_dir / "genome.json").read_text())
     model = mjcf.load_model(seed_dir / "robot.xml")
     try:
@@ -66,8 +80,15 @@ def episode(job: tuple) -> dict:
         sim = SimConfig()
     sim = dataclasses.replace(sim, episode_s=episode_s)
     problem = problems.make(RunConfig(sim=sim, problem=problem_name))
-    masses = None
-    if condition.startswith(MASSES):
+    masses = elevation = None
+    if condition.startswith(ROUGH):  # the same robot.xml, on the rough floor instead
+        direction, slope_sign = None, 0
+        sim = dataclasses.replace(sim, rough_max_m=rough_m)
+        problem = problems.make(RunConfig(sim=sim, problem=problem_name))
+        model = problem.native_model(np.asarray(genome["genes"]))
+        grid = problem.layout.floor
+        elevation = rough_draws(grid, rough_count, rough_m, rough_seed)[int(condition.split()[1])]
+    elif condition.startswith(MASSES):
         direction, slope_sign = None, 0
         masses = mass_draws(model.nbody, mass_count, mass_scale, mass_seed)[
             int(condition.split()[1])]
@@ -78,7 +99,7 @@ def episode(job: tuple) -> dict:
     _, tally = problem.native_episode(np.asarray(genome["genes"]), mj_model=model,
                                       until_stopped=True, push=push,
                                       slope_rad=float(np.deg2rad(slope_sign * slope_deg)),
-                                      mass_scale=masses)
+                                      mass_scale=masses, floor_elevation=elevation)
     m = tally.metrics
     survived = not (bool(m.fell) or bool(m.stalled) or bool(m.diverged))
     return {"folder": str(folder), "seed": seed_dir.name, "condition": condition,
@@ -107,13 +128,14 @@ def table(rows: list[dict]) -> str:
                          f"{sum(r['walks'] for r in pushed)} | "
                          f"{np.mean([r['forward_m'] for r in pushed]):.3f} +- "
                          f"{np.std([r['forward_m'] for r in pushed]):.3f} |")
-        massed = [r for r in rows if r["folder"] == folder and r["condition"].startswith(MASSES)]
-        if massed:
-            lines.append(f"| {folder} | all masses | {len(massed)} | "
-                         f"{sum(r['survived'] for r in massed)} | "
-                         f"{sum(r['walks'] for r in massed)} | "
-                         f"{np.mean([r['forward_m'] for r in massed]):.3f} +- "
-                         f"{np.std([r['forward_m'] for r in massed]):.3f} |")
+        for kind, label in ((MASSES, "all masses"), (ROUGH, "all rough floors")):
+            group = [r for r in rows if r["folder"] == folder and r["condition"].startswith(kind)]
+            if group:
+                lines.append(f"| {folder} | {label} | {len(group)} | "
+                             f"{sum(r['survived'] for r in group)} | "
+                             f"{sum(r['walks'] for r in group)} | "
+                             f"{np.mean([r['forward_m'] for r in group]):.3f} +- "
+                             f"{np.std([r['forward_m'] for r in group]):.3f} |")
     return "\n".join(lines)
 
 
@@ -133,6 +155,14 @@ def main(argv=None) -> int:
                         help="how many draws of the link masses (with --mass-scale)")
     parser.add_argument("--mass-seed", type=int, default=1000,
                         help="the seed of those draws (not one the evolution used)")
+    parser.add_argument("--rough-m", type=float, default=0.0,
+                        help="also walk on rough floors whose bumps reach up to this [m]")
+    parser.add_argument("--rough-draws", type=int, default=4,
+                        help="how many rough floors (with --rough-m)")
+    parser.add_argument("--rough-seed", type=int, default=2000,
+                        help="the seed of those floors (not one the evolution used)")
+    parser.add_argument("--only", choices=("pushes", "masses", "rough"), default=None,
+                        help="only the unpushed episode and these conditions")
     parser.add_argument("--workers", type=int, default=2, help="processes (1: this one)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
@@ -144,10 +174,18 @@ def main(argv=None) -> int:
         parser.error(f"--slope-deg must be in [0, 45], got {args.slope_deg}")
     if not (0 <= args.mass_scale < 1 and args.mass_draws >= 1):
         parser.error("need 0 <= --mass-scale < 1 and --mass-draws >= 1")
+    if not (0 <= args.rough_m <= 0.2 and args.rough_draws >= 1):
+        parser.error("need 0 <= --rough-m <= 0.2 and --rough-draws >= 1")
     conditions = [c for c in CONDITIONS if args.slope_deg or c not in SLOPED]
     if args.mass_scale:
         conditions += [f"{MASSES} {k}" for k in range(args.mass_draws)]
+    if args.rough_m:
+        conditions += [f"{ROUGH} {k}" for k in range(args.rough_draws)]
+    if args.only is not None:
+        kind = {"pushes": "push", "masses": MASSES, "rough": ROUGH}[args.only]
+        conditions = [c for c in conditions if c == "unpushed" or c.startswith(kind)]
     masses = (args.mass_scale, args.mass_seed, args.mass_draws)
+    rough = (args.rough_m, args.rough_seed, args.rough_draws)
     names = args.problem * len(args.folders) if len(args.problem) == 1 else args.problem
     jobs = []
     for folder, name in zip(args.folders, names):
@@ -155,7 +193,7 @@ def main(argv=None) -> int:
         if not seeds:
             parser.error(f"{folder} holds no seed-<k>/genome.json")
         jobs += [(folder, s.parent, name, c, args.episode_s, args.push_m_s, args.push_at_s,
-                  args.slope_deg, masses) for s in seeds for c in conditions]
+                  args.slope_deg, masses, rough) for s in seeds for c in conditions]
     if args.workers < 1:
         parser.error("--workers must be at least 1")
     rows = []
@@ -177,7 +215,10 @@ def main(argv=None) -> int:
                                          "slope_deg": args.slope_deg,
                                          "mass_scale": args.mass_scale,
                                          "mass_draws": args.mass_draws,
-                                         "mass_seed": args.mass_seed, "rows": rows,
+                                         "mass_seed": args.mass_seed,
+                                         "rough_m": args.rough_m,
+                                         "rough_draws": args.rough_draws,
+                                         "rough_seed": args.rough_seed, "rows": rows,
                                          "table": text}, indent=2))
     return 0
 

@@ -137,7 +137,8 @@ class RunConfig:
     """The named config this one started from (`PRESETS`); set by --preset."""
     initial_population: str | None = None
     """A population.json (as runs write it) whose genomes form the first generation, repeated
-    or cut to the population size; None: uniformly random genomes."""
+    or cut to the population size; None: uniformly random genomes. Genes of shape
+    (seeds, N, G) give each seed its own first generation."""
     best_candidates: int = 8
     """Genomes replayed at the end of a run to choose best/: the evolution's best and the next
     best of each seed's best and of the final populations (scored in one more batched

@@ -93,10 +93,18 @@ class StepReading:
     power_max_w: object            # ... and its largest mechanical power [W]
 
 
-def lowest_fall_points(xp, capsule_z_m, axis_z, half_length_m, radius_m):
-    """Lowest point of each fall capsule [m]: its centre's height less |axis_z| x its half
-    length less its radius (`axis_z` is the z component of the capsule's axis)."""
-    return capsule_z_m - xp.abs(axis_z) * half_length_m - radius_m
+def lowest_fall_points(xp, capsule_z_m, axis_z, half_length_m, radius_m, floor_m=0.0):
+    """Lowest point of each fall capsule above the floor [m]: its centre's height less
+    |axis_z| x its half length less its radius (`axis_z` is the z component of the capsule's
+    axis), less the floor's height under it, `floor_m` (`lower_end_xy`; 0 on the plane)."""
+    return capsule_z_m - xp.abs(axis_z) * half_length_m - radius_m - floor_m
+
+
+def lower_end_xy(xp, centre_xy_m, axis, half_length_m):
+    """(x, y) [m] of the lower end of each capsule's segment: the centre (..., 2) moved half
+    the length along its axis (..., 3), downwards; where the floor under a capsule is read."""
+    down = -xp.where(axis[..., 2] >= 0, 1.0, -1.0)
+    return centre_xy_m + (down * half_length_m)[..., None] * axis[..., :2]
 
 
 def tilt_deg(xp, axis_z_z):

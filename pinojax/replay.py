@@ -14,11 +14,11 @@ import jax
 import mujoco
 import numpy as np
 
-from pinojax import episode, gait
+from pinojax import episode, floor, gait
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import slope_gravity, trunk_pitch_roll, with_options
+from pinojax.rollout import floor_elevation, slope_gravity, trunk_pitch_roll, with_options
 from pinojax.sim_config import SimConfig
 
 
@@ -81,11 +81,18 @@ def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
     the kinematics that `mj_step` left in `data` (computed before its last integration)."""
     geoms = layout.fall_geoms
     torque_integral, energy, power_max = (np.float64(x) for x in effort)
+    axis = data.geom_xmat[geoms][:, [2, 5, 8]]  # xmat row-major: its column 2
+    half_length = model.geom_size[geoms, 1]
+    under = 0.0
+    if layout.floor is not None:
+        end = episode.lower_end_xy(np, data.geom_xpos[geoms, :2], axis, half_length)
+        under = floor.height(np, layout.floor, floor_elevation(model, layout), end[:, 0],
+                             end[:, 1])
     return episode.StepReading(
         time_s=np.float64(data.time), com_m=data.subtree_com[layout.root_body].copy(),
         lowest_fall_point_m=episode.lowest_fall_points(
-            np, data.geom_xpos[geoms, 2], data.geom_xmat[geoms, 8],  # xmat row-major: [2, 2]
-            model.geom_size[geoms, 1], model.geom_size[geoms, 0]),
+            np, data.geom_xpos[geoms, 2], axis[:, 2], half_length, model.geom_size[geoms, 0],
+            under),
         qpos=data.qpos, qvel=data.qvel,
         angular_speed_rad_s=np.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6]),
         tilt_deg=episode.tilt_deg(np, data.xmat[layout.upper_body, 8]),
@@ -94,8 +101,11 @@ def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
 
 
 def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout):
-    """Height of each foot's lowest contact sphere above the floor (2,) [m]."""
-    bottom = data.geom_xpos[layout.foot_geoms, 2] - model.geom_size[layout.foot_geoms, 0]
+    """Height of each foot's lowest contact sphere above the floor under it (2,) [m]."""
+    xpos = data.geom_xpos[layout.foot_geoms]
+    under = floor.height(np, layout.floor, floor_elevation(model, layout), xpos[..., 0],
+                         xpos[..., 1])
+    bottom = xpos[..., 2] - model.geom_size[layout.foot_geoms, 0] - under
     return bottom.min(axis=1)
 
 
@@ -141,7 +151,7 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
                    controller: Controller, params, joint_angles_rad, root_velocity_m_s, *,
                    kp: float, kd: float, torque_limit: float, steps: int | None = None,
                    until_stopped: bool = False, push=None, slope_rad: float = 0.0,
-                   friction_scale: float = 1.0, mass_scale=None):
+                   friction_scale: float = 1.0, mass_scale=None, floor_elevation=None):
     """`native_trajectory` plus the episode's tally: (record of (T, ...) arrays,
     `pinojax.episode.Tally` whose `metrics` are the episode's).
 
@@ -155,7 +165,9 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     a floor descending along +x by that angle would (`rollout.slope_gravity`),
     `friction_scale` scales every geom's sliding friction, and `mass_scale` (nbody,) each
     body's mass and inertia (then `mj_setConst` derives the model's constants again, as
-    `pinojax.morphology.derived_constants` does in MJX), as the evolution's conditions do.
+    `pinojax.morphology.derived_constants` does in MJX), and `floor_elevation` (nrow * ncol,)
+    sets the rough floor's elevation data (a model with `pinojax.floor`'s heightfield), as the
+    evolution's conditions do.
     """
     model = with_options(mj_model, sim)  # a copy: the caller's model is left as it was
     if slope_rad:
@@ -164,6 +176,12 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
         model.geom_friction[:, 0] *= friction_scale
     if mass_scale is not None:
         scale_masses(model, mass_scale)
+    if floor_elevation is not None:
+        if layout.floor is None:
+            raise ValueError("a rough floor's elevation was given for a model with a plane "
+                             "floor; compile the robot with rough_floor_m > 0")
+        grid = layout.floor
+        model.hfield_data[grid.adr:grid.adr + grid.size] = np.asarray(floor_elevation)
     data = initial_state_native(model, layout, joint_angles_rad, root_velocity_m_s,
                                 sim.initial_penetration_m)
     weight = model.body_subtreemass[layout.root_body] * -model.opt.gravity[2]

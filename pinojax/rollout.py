@@ -26,7 +26,7 @@ import mujoco
 from pinojax._mjx import mjx  # before any mujoco.mjx module: it hides MJX's Warp notices
 from mujoco.mjx._src import support as mjx_support
 
-from pinojax import episode
+from pinojax import episode, floor
 from pinojax.sim_config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
@@ -191,9 +191,19 @@ def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
         time_s=data.time)
 
 
+def floor_elevation(model, layout: Layout):
+    """The rough floor's elevation data (nrow * ncol,) of `model` (MJX's or the C engine's),
+    or None on the plane (`pinojax.floor`)."""
+    grid = layout.floor
+    return None if grid is None else model.hfield_data[grid.adr:grid.adr + grid.size]
+
+
 def foot_heights(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array:
-    """Height of each foot's lowest contact sphere above the floor (2,) [m]."""
-    bottom = data.geom_xpos[layout.foot_geoms, 2] - model.geom_size[layout.foot_geoms, 0]
+    """Height of each foot's lowest contact sphere above the floor under it (2,) [m]."""
+    xpos = data.geom_xpos[layout.foot_geoms]
+    under = floor.height(jnp, layout.floor, floor_elevation(model, layout), xpos[..., 0],
+                         xpos[..., 1])
+    bottom = xpos[..., 2] - model.geom_size[layout.foot_geoms, 0] - under
     return jnp.min(bottom, axis=1)
 
 
@@ -221,11 +231,17 @@ def read_step(model: mjx.Model, data: mjx.Data, layout: Layout, torque_integral,
     """What the episode's rules (`pinojax.episode.account`) read of `data` after a control
     step whose effort was `torque_integral` [N*m*s], `energy` [J] and `power_max` [W]."""
     geoms = layout.fall_geoms
+    axis, half_length = data.geom_xmat[geoms, :, 2], model.geom_size[geoms, 1]
+    under = 0.0
+    if layout.floor is not None:
+        end = episode.lower_end_xy(jnp, data.geom_xpos[geoms, :2], axis, half_length)
+        under = floor.height(jnp, layout.floor, floor_elevation(model, layout), end[:, 0],
+                             end[:, 1])
     return episode.StepReading(
         time_s=data.time, com_m=data.subtree_com[layout.root_body],
         lowest_fall_point_m=episode.lowest_fall_points(
-            jnp, data.geom_xpos[geoms, 2], data.geom_xmat[geoms, 2, 2],
-            model.geom_size[geoms, 1], model.geom_size[geoms, 0]),
+            jnp, data.geom_xpos[geoms, 2], axis[:, 2], half_length, model.geom_size[geoms, 0],
+            under),
         qpos=data.qpos, qvel=data.qvel,
         angular_speed_rad_s=jnp.linalg.norm(data.qvel[layout.root_dof + 3:layout.root_dof + 6]),
         tilt_deg=episode.tilt_deg(jnp, data.xmat[layout.upper_body, 2, 2]),

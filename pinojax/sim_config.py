@@ -2,7 +2,7 @@
 
 The settings of the MJX robot tasks (the co-evolved biped, PINO): the integrator and timestep,
 how long an episode lasts and when it ends (a fall, a stall, a divergence), what counts as a
-step and as a walk, and the conditions of evolution (pushes, floor friction, slopes). A run
+step and as a walk, and the conditions of evolution (pushes, floor friction, slopes, link masses, a rough floor). A run
 holds them as `RunConfig.sim` (config.json's "sim"), the command line is generated from their
 field docstrings, and an exported robot.xml records them (`pinojax.io.mjcf`). A task that
 simulates nothing (the test functions) has no `sim`. A new setting is one field here.
@@ -93,11 +93,16 @@ class SimConfig:
     """During evolution every episode's robot has each link's mass and inertia scaled by its
     own uniform random factor in [1 - this, 1 + this] (0.1: +-10 %), with the constants MuJoCo
     derives from them recomputed, as a robot built that way would be. 0: the robot's own."""
+    rough_max_m: float = 0.0
+    """During evolution every episode is on a rough floor (`pinojax.floor`): a heightfield of
+    vertices 5 cm apart whose heights are independent and uniform between 0 and the episode's
+    roughness, itself uniform between 0 and this [m], flat where the robot starts. 0: the
+    plane. Recorded and replayed episodes are on the flat floor (its elevation 0)."""
     conditions_seed: int = -1
     """>= 0: every generation is evaluated under one fixed set of conditions (the pushes,
-    frictions, slopes and link masses above, `episodes_per_genome` of them), drawn from this seed: the same
-    for every genome, every generation and after a resume (a robustness set). -1: a new draw
-    of the conditions each generation."""
+    frictions, slopes, link masses and floors above, `episodes_per_genome` of them), drawn
+    from this seed: the same for every genome, every generation and after a resume (a
+    robustness set). -1: a new draw of the conditions each generation."""
     episodes_per_genome: int = 1
     """During evolution each genome is simulated this many times a generation, under as many
     draws of the conditions above (a push, a floor friction), the same draws for every genome
@@ -177,7 +182,8 @@ class SimConfig:
 
 #: SimConfig fields added after run folders had been saved without them.
 ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",
-                "episodes_per_genome", "slope_max_deg", "conditions_seed", "mass_scale_max")
+                "episodes_per_genome", "slope_max_deg", "conditions_seed", "mass_scale_max",
+                "rough_max_m")
 _SIM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SimConfig)}
 
 SIM_RANGES = {
@@ -194,7 +200,7 @@ SIM_RANGES = {
     "walk_step_credit_s": (0.0, 3600.0), "friction_scale_min": (0.01, 100.0),
     "friction_scale_max": (0.01, 100.0), "episodes_per_genome": (1, 10**4),
     "slope_max_deg": (0.0, 45.0), "conditions_seed": (-1, 2**31 - 1),
-    "mass_scale_max": (0.0, 0.9),
+    "mass_scale_max": (0.0, 0.9), "rough_max_m": (0.0, 0.2),
 }
 """The closed range every numeric SimConfig field must lie in (finite, physically sane, and
 countable by the rollout's int32 counters)."""

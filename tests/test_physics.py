@@ -10,7 +10,7 @@ from conftest import PHYSICS_SIM, build_models, controller_params, edit_model
 from pinojax import objectives, replay, rollout
 from pinojax.control import matsuoka
 from pinojax.control.pd import pd_torque
-from pinojax.robots import BIPED10, biped10
+from pinojax.robots import BIPED10, Layout, biped10
 
 
 LENGTHS = biped10.lengths_from_leg(0.12, 0.09)  # not the nominal robot: the edit is exercised
@@ -132,6 +132,45 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
     own, _ = records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints,
                                     [1.0, 0.2], steps=500)
     assert np.max(np.abs(own["qpos"] - ours)) > 1e-4
+
+
+def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlier(
+        biped, nominal_mjx, trajectory_fn):
+    """A ridge 1.5 cm high across the robot's path, on the rough floor's heightfield
+    (`pinojax.floor`, its elevation set by `problems.robot.roughened` as the conditions of
+    `SimConfig.rough_max_m` are): the MJX episode and the C engine's replay on the same floor
+    agree while the robot is up (the two engines' heightfield contacts are not the same
+    points: qpos agrees to 1.1e-4 over the 0.46 s, against 1e-6 on the plane), both end with
+    its fall at the same step, and the fall comes earlier than on the flat floor."""
+    from pinojax import floor
+    from pinojax.problems.robot import roughened
+
+    mj_model = BIPED10.compile(LENGTHS, rough_floor_m=0.02)
+    layout = Layout.from_model(BIPED10, mj_model)
+    grid = layout.floor
+    x = grid.vertices_m()[..., 0].ravel()
+    ridge = np.where((x > 0.12) & (x < 0.3), 0.75, 0.0)
+    model = edit_model(rollout.configure(mj_model, PHYSICS_SIM),  # its own geom ids
+                       BIPED10.morphology_index(mj_model), jnp.array(LENGTHS))
+    models, axes = roughened(model, None, jnp.asarray(ridge)[None], grid)
+    spec = rollout.Episode(layout, PHYSICS_SIM, biped["controller"], **biped["pd"])
+    params = controller_params(1.2, 1.0, 0.2, 0.5)
+    joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]
+    initial = rollout.InitialState(jnp.asarray(joints), jnp.asarray([1.0, 0.2]))
+    record, metrics = jax.jit(lambda m: rollout.trajectory(spec, m, params, initial))(
+        rollout._take(models, axes, 0))
+    native, tally = replay.native_episode(
+        mj_model, layout, PHYSICS_SIM, biped["controller"], params, joints,
+        np.array([1.0, 0.2]), steps=1000, floor_elevation=ridge, **biped["pd"])
+    alive = np.asarray(record["alive"])
+    assert bool(metrics.fell) and bool(tally.metrics.fell)
+    np.testing.assert_array_equal(alive, native["alive"])
+    up = np.asarray(record["qpos"])[alive]
+    assert np.max(np.abs(up - native["qpos"][alive])) <= 3e-4
+    flat, _ = records_mjx_and_native(biped, nominal_mjx, trajectory_fn, params, joints,
+                                     [1.0, 0.2], steps=1000)
+    assert alive.sum() < flat["alive"].sum(), (alive.sum(), flat["alive"].sum())
+    assert floor.height(np, grid, ridge, 0.2, 0.0) == pytest.approx(0.015)
 
 
 @pytest.fixture(scope="module")

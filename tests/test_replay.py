@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from pinojax.problems.coevolution import replay_genome
+from pinojax.robots import BIPED10
 from pinojax.rollout import Push
 from pinojax.sim_config import SimConfig
 
@@ -50,10 +51,11 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
     out = tmp_path / "robust.json"
     assert robustness.main([str(walkers), "--episode-s", "0.1", "--push-at-s", "0.05",
                             "--push-m-s", "0.3", "--slope-deg", "10", "--mass-scale", "0.5",
-                            "--mass-draws", "2", "--workers", "1", "--json", str(out)]) == 0
+                            "--mass-draws", "2", "--rough-m", "0.03", "--rough-draws", "1",
+                            "--workers", "1", "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     seeds = len(list(walkers.glob("seed-*/genome.json")))
-    assert len(report["rows"]) == seeds * 9
+    assert len(report["rows"]) == seeds * 10
     rows = {(r["seed"], r["condition"]): r for r in report["rows"]}
     # A push forward carries the robot farther than no push in the same 0.1 s, one back less;
     # so does a floor that descends along +x, and one that rises.
@@ -65,10 +67,19 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
         # Other link masses move the robot otherwise than its own, and each draw differently
         masses = [rows[seed, f"masses {k}"]["forward_m"] for k in range(2)]
         assert len({*masses, rows[seed, "unpushed"]["forward_m"]}) == 3
+        # The rough floor starts flat under the robot: its first 0.1 s is the plane's, within
+        # what the heightfield's contacts change
+        rough = rows[seed, "rough 0"]
+        assert rough["survived"] and abs(rough["forward_m"] - rows[seed, "unpushed"]["forward_m"]) < 1e-3
     assert "| all pushes |" in capsys.readouterr().out
     draws = robustness.mass_draws(11, 2, 0.5, 1000)
     assert np.all(draws[:, 0] == 1) and np.all((draws >= 0.5) & (draws <= 1.5))
     np.testing.assert_array_equal(draws, robustness.mass_draws(11, 2, 0.5, 1000))
+    from pinojax import floor
+    grid = floor.Grid.from_model(BIPED10.compile(rough_floor_m=0.03))
+    floors = robustness.rough_draws(grid, 2, 0.03, 2000)
+    np.testing.assert_array_equal(floors, robustness.rough_draws(grid, 2, 0.03, 2000))
+    assert floors.max() == pytest.approx(1.0, abs=1e-3) and np.all(floors[:, grid.flat_patch()] == 0)
     with pytest.raises(SystemExit) as stop:
         robustness.main([str(walkers), "--push-at-s", "20"])
     assert stop.value.code == 2

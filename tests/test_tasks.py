@@ -283,3 +283,37 @@ def test_the_loop_takes_an_algorithm_object_and_carries_its_state(demo_task, tmp
                    **quiet)
     with pytest.raises(ValueError, match="unknown algorithm 'random_search'"):
         runner.run(config, tmp_path / "unregistered", **quiet)  # by name: not registered
+
+
+def test_each_seed_may_start_from_a_population_of_its_own(tmp_path):
+    """`--initial-population` with genes (seeds, N, G): seed k's first generation is its own N
+    rows repeated to the population size; genes (N, G) start every seed alike; a file of
+    another number of seeds is a one-line error."""
+    import dataclasses
+
+    import numpy as np
+
+    from pinojax import runner
+    from pinojax.config import GAConfig, RunConfig
+    from pinojax.io import results
+
+    config = RunConfig(problem="sphere", sim=None, objectives=("f",), seeds=3,
+                       ga=GAConfig(population_size=4))
+    problem = problems.make(config)
+    own = np.random.default_rng(0).uniform(0, 1, (3, 2, problem.genome.size))
+    path = tmp_path / "population.json"
+    results.write_population(path, own, problem.genome)
+    state = runner.initial_state(dataclasses.replace(config, initial_population=str(path)),
+                                 problem)
+    population = np.asarray(state.population)
+    assert population.shape == (3, 4, problem.genome.size)
+    for seed in range(3):
+        np.testing.assert_allclose(population[seed], own[seed][[0, 1, 0, 1]], rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(state.best_genome), own[:, 0], rtol=1e-6)
+    results.write_population(path, own[0], problem.genome)
+    shared = np.asarray(runner.initial_state(
+        dataclasses.replace(config, initial_population=str(path)), problem).population)
+    assert np.all(shared == shared[:1])
+    results.write_population(path, own[:2], problem.genome)
+    with pytest.raises(ValueError, match="holds the populations of 2 seeds; the run has 3"):
+        runner.initial_state(dataclasses.replace(config, initial_population=str(path)), problem)

@@ -222,7 +222,8 @@ def write_population(path, genes, genome) -> None:
 
 
 def read_population(path, genome) -> np.ndarray:
-    """Genomes (N, G) of a population.json written for `genome`; one-line ValueError if not."""
+    """Genomes (N, G) of a population.json written for `genome`, or (S, N, G): one population
+    for each of S seeds; one-line ValueError if not."""
     path = Path(path)
     try:
         saved = json.loads(path.read_text())
@@ -232,8 +233,9 @@ def read_population(path, genome) -> np.ndarray:
         raise ValueError(f"cannot read the population {path}: {error}") from None
     if fingerprint != json.loads(json.dumps(genome.fingerprint())):
         raise ValueError(f"{path} holds genomes of another layout than this problem's")
-    if genes.ndim != 2 or genes.shape[0] < 1 or genes.shape[1] != genome.size:
-        raise ValueError(f"{path} holds genes of shape {genes.shape}, not (N, {genome.size})")
+    if genes.ndim not in (2, 3) or 0 in genes.shape or genes.shape[-1] != genome.size:
+        raise ValueError(f"{path} holds genes of shape {genes.shape}, not (N, {genome.size}) "
+                         f"or (seeds, N, {genome.size})")
     if not np.all(np.isfinite(genes)) or genes.min() < 0 or genes.max() > 1:
         raise ValueError(f"{path} holds genes outside [0, 1]")
     return genes

@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import morphology, objectives, rollout
+from pinojax import floor, morphology, objectives, rollout
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
 from pinojax.sim_config import SimConfig
@@ -40,12 +40,14 @@ from pinojax.sim_config import SimConfig
 @dataclasses.dataclass(frozen=True)
 class Perturbation:
     """The conditions of N episodes (a leading (N,) axis): a push, a floor friction and, where
-    `SimConfig.slope_max_deg` and `mass_scale_max` are set, a slope and the links' masses."""
+    `SimConfig.slope_max_deg`, `mass_scale_max` and `rough_max_m` are set, a slope, the links'
+    masses and a rough floor."""
 
     push: rollout.Push            # (N,) pushes
     friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
     slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
     mass_scale: jax.Array | None = None  # (N, nbody) factor on each body's mass and inertia
+    floor_elevation: jax.Array | None = None  # (N, nrow * ncol) the rough floor (`pinojax.floor`)
 
 
 def _unbatched(models, in_axes):
@@ -79,6 +81,17 @@ def massed(models, in_axes, scale):
 
     fields = jax.vmap(one, in_axes=(in_axes, 0))(models, scale)
     return models.tree_replace(fields), in_axes.tree_replace({name: 0 for name in fields})
+
+
+def roughened(models, in_axes, elevation, grid: floor.Grid):
+    """Models (N,) whose rough floor (`grid`) has the elevation data (N, nrow * ncol) in [0, 1],
+    and their in_axes (in: None where nothing is batched yet)."""
+    in_axes = _unbatched(models, in_axes)
+    count = elevation.shape[0]
+    data = models.hfield_data if in_axes.hfield_data == 0 else jnp.broadcast_to(
+        models.hfield_data, (count, *models.hfield_data.shape))
+    data = data.at[:, grid.adr:grid.adr + grid.size].set(elevation.astype(data.dtype))
+    return models.tree_replace({"hfield_data": data}), in_axes.tree_replace({"hfield_data": 0})
 
 
 #: What scaling the links' masses changes: the masses and inertias and what MuJoCo derives
@@ -125,7 +138,7 @@ class RobotProblem:
             raise ValueError(f"the {self.name} problem does not vary the floor friction: leave "
                              "--friction-scale-min and --friction-scale-max at 1")
         self._derive(objectives=objectives.check_names(self.objectives))
-        mj_model = self.robot.compile()
+        mj_model = self.robot.compile(rough_floor_m=self.sim.rough_max_m)
         self._derive(mj_model=mj_model, layout=Layout.from_model(self.robot, mj_model),
                      model=rollout.configure(mj_model, self.sim))
 
@@ -140,7 +153,8 @@ class RobotProblem:
         """Random conditions of `count` genomes' evaluation: pushes as `SimConfig.push_max_m_s`
         says and, where the problem `varies_friction`, floor frictions scaled uniformly between
         `friction_scale_min` and `_max`, slopes (`slope_max_deg`) and link masses
-        (`mass_scale_max`) where set (a `Perturbation`); None when nothing varies. A
+        (`mass_scale_max`) and rough floors (`rough_max_m`) where set (a `Perturbation`);
+        None when nothing varies. A
         leading (count,) axis, one draw a genome; with `SimConfig.episodes_per_genome` K > 1,
         (count, K): the same K draws for every genome. With `SimConfig.conditions_seed` >= 0
         the draws come from that seed, whatever `key` is: one fixed set for every generation."""
@@ -157,7 +171,7 @@ class RobotProblem:
         """`count` independent draws of the conditions (leading (count,) axis), or None."""
         sim, dtype = self.sim, self.dtype
         pushed, sloped = sim.push_max_m_s > 0, sim.slope_max_deg > 0
-        floor_or_body = sloped or sim.mass_scale_max > 0
+        floor_or_body = sloped or sim.mass_scale_max > 0 or sim.rough_max_m > 0
         if self.varies_friction:
             low, high = sim.friction_scale_min, sim.friction_scale_max
             if not pushed and low == high == 1.0 and not floor_or_body:
@@ -179,8 +193,15 @@ class RobotProblem:
             low, high = 1.0 - sim.mass_scale_max, 1.0 + sim.mass_scale_max
             mass = jax.random.uniform(jax.random.fold_in(key, 3), (count, self.model.nbody),
                                       dtype, low, high).at[:, 0].set(1.0)
+        elevation = None
+        if sim.rough_max_m > 0:  # a roughness an episode, then its bumps: their own streams
+            grid = self.layout.floor
+            roughness = jax.random.uniform(jax.random.fold_in(key, 4), (count,), dtype, 0.0,
+                                           sim.rough_max_m)
+            heights = jax.random.uniform(jax.random.fold_in(key, 5), (count, grid.size), dtype)
+            elevation = floor.bumps(jnp, heights, roughness, grid).astype(dtype)
         return Perturbation(push=push, friction_scale=friction, slope_rad=slope,
-                            mass_scale=mass)
+                            mass_scale=mass, floor_elevation=elevation)
 
     def evaluate(self, population: jax.Array, conditions=None) -> rollout.EpisodeMetrics:
         """Episode metrics of a population (P, G): one batched MJX rollout, each robot under
@@ -209,6 +230,9 @@ class RobotProblem:
                 models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
             if conditions.mass_scale is not None:
                 models, in_axes = massed(models, in_axes, conditions.mass_scale.astype(self.dtype))
+            if conditions.floor_elevation is not None:
+                models, in_axes = roughened(models, in_axes, conditions.floor_elevation,
+                                            self.layout.floor)
         metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
                                               push)
         metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)

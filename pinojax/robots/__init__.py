@@ -14,6 +14,7 @@ from typing import Any, Callable
 import mujoco
 import numpy as np
 
+from pinojax import floor
 from pinojax.robots import biped10, biped10_edit, pino
 
 
@@ -118,6 +119,7 @@ class Layout:
     root_body: int
     root_qpos: int              # address of the free joint's position
     root_dof: int
+    floor: floor.Grid | None = None  # the rough floor (`pinojax.floor`), None: the plane
 
     @staticmethod
     def from_model(robot: Robot, mj_model: mujoco.MjModel) -> "Layout":
@@ -140,4 +142,5 @@ class Layout:
             root_body=root,
             root_qpos=int(mj_model.jnt_qposadr[root_joint]),
             root_dof=int(mj_model.jnt_dofadr[root_joint]),
+            floor=floor.Grid.from_model(mj_model),
         )

@@ -220,12 +220,14 @@ def standing_height_m(lengths, spec: Biped10Spec = DEFAULT_SPEC) -> float:
 
 
 def mjcf(lengths=None, spec: Biped10Spec = DEFAULT_SPEC, *, timestep_s: float = 0.001,
-         integrator: str = "Euler", name: str = "biped10") -> str:
+         integrator: str = "Euler", rough_floor_m: float = 0.0, name: str = "biped10") -> str:
     """MJCF text of the biped with the given (upper_body, thigh, shank) lengths in metres.
 
     The robot stands with straight legs and its foot spheres touching the floor; this is the
     model's `qpos0`. Actuators are plain motors whose control is the joint torque in N*m,
-    limited to the torque limit: the PD law runs in the controller, not in MuJoCo.
+    limited to the torque limit: the PD law runs in the controller, not in MuJoCo. With
+    `rough_floor_m` > 0 the floor it collides with is the rough floor of `pinojax.floor`
+    (flat until an episode sets its elevation) instead of the plane.
     """
     lengths = spec.nominal_lengths_m if lengths is None else tuple(float(v) for v in lengths)
     spec.validate_lengths(lengths)
@@ -233,7 +235,9 @@ def mjcf(lengths=None, spec: Biped10Spec = DEFAULT_SPEC, *, timestep_s: float = 
     lim = spec.torque_limit_nm
     limits = dict.fromkeys(JOINT_NAMES, lim)
     rho_u, r_u = spec.upper_density_kg_per_m, spec.upper_radius_m
-    return f"""{scene_header(name, spec, timestep_s=timestep_s, integrator=integrator)}
+    header = scene_header(name, spec, timestep_s=timestep_s, integrator=integrator,
+                          rough_floor_m=rough_floor_m)
+    return f"""{header}
 <body name="pelvis" pos="0 0 {standing_height_m(lengths, spec):.12g}">
 <freejoint name="root"/>
 {_link("pelvis", spec.pelvis_width_m, r_u, rho_u, 0, "0.3 0.3 0.3 1", axis_rotation="y")}

@@ -3,14 +3,25 @@ corner spheres a foot plate collides through, and the motors and sole sensors.""
 
 from __future__ import annotations
 
+from pinojax import floor
 
-def scene_header(name: str, spec, *, timestep_s: float, integrator: str) -> str:
+
+def scene_header(name: str, spec, *, timestep_s: float, integrator: str,
+                 rough_floor_m: float = 0.0) -> str:
     """MJCF from `<mujoco>` to the floor geom inside `<worldbody>` (the robot's root body goes
     next), from the robot's `spec` (its armature_kg_m2, joint_damping_nms, floor_friction and
     contact_timeconst_s). Only geoms of contype 2 (the foot spheres) collide, and only with the
-    floor."""
+    floor: the plane or, with `rough_floor_m` > 0, the rough floor whose bumps reach that high
+    (`pinojax.floor`; the plane is then only seen)."""
     armature_kg_m2, joint_damping_nms = spec.armature_kg_m2, spec.joint_damping_nms
     floor_friction, contact_timeconst_s = spec.floor_friction, spec.contact_timeconst_s
+    rough_asset = rough_geom = ""
+    plane_contact = 'contype="1" conaffinity="2"'
+    if rough_floor_m > 0:
+        rough_asset, rough_geom = floor.mjcf(rough_floor_m, friction=floor_friction,
+                                             timeconst_s=contact_timeconst_s)
+        rough_asset, rough_geom = "\n" + rough_asset, "\n" + rough_geom
+        plane_contact = 'contype="0" conaffinity="0" rgba="1 1 1 0.3"'
     return f"""<mujoco model="{name}">
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{timestep_s:.12g}" integrator="{integrator}" cone="pyramidal"/>
@@ -22,11 +33,11 @@ def scene_header(name: str, spec, *, timestep_s: float, integrator: str) -> str:
 <asset>
 <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.85 0.95" rgb2="0.35 0.45 0.6" width="256" height="256"/>
 <texture name="grid" type="2d" builtin="checker" rgb1="0.9 0.9 0.9" rgb2="0.75 0.75 0.75" width="300" height="300"/>
-<material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
+<material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>{rough_asset}
 </asset>
 <worldbody>
 <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-<geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2" friction="{floor_friction:.12g} 0.005 0.0001" solref="{contact_timeconst_s:.12g} 1"/>"""
+<geom name="floor" type="plane" size="0 0 0.05" material="grid" {plane_contact} friction="{floor_friction:.12g} 0.005 0.0001" solref="{contact_timeconst_s:.12g} 1"/>{rough_geom}"""
 
 
 def foot_corner_spheres(side: str, *, x_back: float, x_front: float, half_width: float,

@@ -288,17 +288,20 @@ def height_m(spec: PinoSpec = DEFAULT_SPEC) -> float:
 
 
 def mjcf(lengths=None, spec: PinoSpec = DEFAULT_SPEC, *, timestep_s: float = 0.001,
-         integrator: str = "Euler", name: str = "pino26") -> str:
+         integrator: str = "Euler", rough_floor_m: float = 0.0, name: str = "pino26") -> str:
     """MJCF text of the humanoid (its body is fixed: `lengths` must be None or empty).
 
     It stands with straight legs, its foot spheres on the floor (`qpos0`); every joint has a
-    motor whose control is the joint torque [N*m], limited to its servo's torque.
+    motor whose control is the joint torque [N*m], limited to its servo's torque. With
+    `rough_floor_m` > 0 it stands on the rough floor of `pinojax.floor` instead of the plane.
     """
     if lengths is not None and len(lengths):
         raise ValueError("the PINO humanoid has no evolvable lengths")
     limits = dict(zip(JOINT_NAMES, spec.torque_limits_nm()))
     pelvis_inertia = spec.pelvis_kg * spec.pelvis_width_m**2 / 12
-    return f"""{scene_header(name, spec, timestep_s=timestep_s, integrator=integrator)}
+    header = scene_header(name, spec, timestep_s=timestep_s, integrator=integrator,
+                          rough_floor_m=rough_floor_m)
+    return f"""{header}
 <body name="pelvis" pos="0 0 {standing_height_m(spec):.12g}">
 <freejoint name="root"/>
 <inertial pos="0 0 0.01" mass="{spec.pelvis_kg:.12g}" diaginertia="{_fmt((pelvis_inertia,) * 3)}"/>

@@ -240,6 +240,7 @@ class CoevolutionProblem(RobotProblem):
         """MJCF of the robot with `lengths` [m], carrying every simulation setting of the run."""
         xml = self.robot.mjcf(tuple(lengths), self.robot.spec, timestep_s=self.sim.timestep_s,
                               integrator=MJCF_INTEGRATORS[self.sim.integrator],
+                              rough_floor_m=self.sim.rough_max_m,
                               name=f"{self.robot.name}_evolved")
         return mjcf.with_settings(xml, self.sim)
 
@@ -335,7 +336,7 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
                   steps: int | None = None, until_stopped: bool = False,
                   tolerance: float | None = None, problem: CoevolutionProblem | None = None,
                   push: rollout.Push | None = None, slope_rad: float = 0.0,
-                  friction_scale: float = 1.0, mass_scale=None):
+                  friction_scale: float = 1.0, mass_scale=None, floor_elevation=None):
     """One genome (G,) simulated in the C engine, float64: (record of (T, ...), the episode's
     tally, whose `metrics` are its `EpisodeMetrics`).
 
@@ -345,15 +346,16 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     `tolerance` overrides the model's solver tolerance (a converged reference wants a small one).
     `problem` decodes the genome (default: the co-evolution's, `problem_for(sim)`); `push`
     shoves the robot once, as in the rollout, `slope_rad` tilts the floor, `friction_scale`
-    scales its friction and `mass_scale` (nbody,) the links' masses
-    (`pinojax.replay.native_episode`).
+    scales its friction, `mass_scale` (nbody,) the links' masses and `floor_elevation`
+    (nrow * ncol,) shapes a rough floor (`pinojax.replay.native_episode`).
     See `pinojax.replay.native_episode` for the record and the metrics.
     """
     problem = problem_for(sim) if problem is None else problem  # built outside the x64 context
     pushed = None if push is None else (float(np.asarray(push.time_s)),
                                         tuple(np.asarray(push.velocity_m_s, float).tolist()))
     masses = None if mass_scale is None else tuple(np.asarray(mass_scale, float).tolist())
-    key = (problem.name, pushed, float(slope_rad), float(friction_scale), masses,
+    rough = None if floor_elevation is None else np.asarray(floor_elevation, float).tobytes()
+    key = (problem.name, pushed, float(slope_rad), float(friction_scale), masses, rough,
            *_replay_key(genes, sim, mj_model, steps, tolerance))
     full = sim.control_steps if steps is None else steps
     for stopped in ((until_stopped,) if until_stopped else (False, True)):
@@ -364,7 +366,8 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     with jax.enable_x64(True):
         phenotype = problem.decode(jnp.asarray(genes, dtype=jnp.float64))
         if mj_model is None:
-            mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()))
+            mj_model = problem.robot.compile(tuple(np.asarray(phenotype.lengths_m).tolist()),
+                                             rough_floor_m=sim.rough_max_m)
         elif tolerance is not None:
             mj_model = copy.deepcopy(mj_model)  # leave the caller's model as it was
         if tolerance is not None:
@@ -375,7 +378,8 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
             np.asarray(phenotype.initial.joint_angles_rad),
             np.asarray(phenotype.initial.root_velocity_m_s), steps=steps,
             until_stopped=until_stopped, push=push, slope_rad=slope_rad,
-            friction_scale=friction_scale, mass_scale=mass_scale, **problem.pd_gains)
+            friction_scale=friction_scale, mass_scale=mass_scale,
+            floor_elevation=floor_elevation, **problem.pd_gains)
     _RECENT_REPLAYS[(key, until_stopped)] = copy.deepcopy(result)
     while len(_RECENT_REPLAYS) > 4:
         del _RECENT_REPLAYS[next(iter(_RECENT_REPLAYS))]

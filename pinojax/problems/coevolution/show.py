@@ -241,7 +241,9 @@ def native_replay(run: Run):
     return problems.make(run.config).native_episode(run.best["genes"], mj_model=run.mj_model)
 
 
-def _report(run: Run) -> dict:
+def engines_report(run: Run) -> dict:
+    """The C engine's replay of a loaded run's robot beside its recorded MJX episode (what
+    `replay_report` returns)."""
     record, metrics = native_replay(run)
     native = replay.native_summary(metrics, run.config.sim)
     mjx = {k: run.best["episode"].get(k) for k in COMPARED}
@@ -280,7 +282,7 @@ def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dic
     prints it as a table.
     """
     run = load_run(run_dir, best_dir)
-    report = _report(run)
+    report = engines_report(run)
     if write:
         _write_report(run, report)
     return report
@@ -364,7 +366,7 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
         log(f"skipped the video and filmstrip: {error}")
     out["joints"] = write_joint_plot(run)
     log(f"wrote {out['joints']}")
-    report = _report(run)
+    report = engines_report(run)
     out["replay_path"] = str(_write_report(run, report))
     out["replay"] = report
     log(format_report(report))

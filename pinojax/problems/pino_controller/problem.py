@@ -157,11 +157,13 @@ class PinoControllerProblem(RobotProblem):
 
     def native_episode(self, genes, *, mj_model: mujoco.MjModel | None = None,
                        until_stopped: bool = False, steps: int | None = None, push=None,
-                       slope_rad: float = 0.0, friction_scale: float = 1.0, mass_scale=None):
+                       slope_rad: float = 0.0, friction_scale: float = 1.0, mass_scale=None,
+                       floor_elevation=None):
         """One controller (G,) in the C engine (float64; `mj_model`, e.g. a run's
         best/robot.xml, or the robot): (record of (T, ...), the episode's tally), pushed once
         where `push` says (a `rollout.Push`), on a floor of `slope_rad` and `friction_scale`,
-        its links' masses scaled by `mass_scale` (nbody,) if given, as
+        its links' masses scaled by `mass_scale` (nbody,) and its rough floor shaped by
+        `floor_elevation` (nrow * ncol,) if given, as
         `pinojax.replay.native_episode` steps it."""
         mj_model = self.mj_model if mj_model is None else mj_model
         with jax.enable_x64(True):
@@ -172,7 +174,7 @@ class PinoControllerProblem(RobotProblem):
                 params, self.posture_rad, np.zeros(2), kp=kp, kd=kd,
                 torque_limit=self.robot.spec.torque_limits_nm(), until_stopped=until_stopped,
                 steps=steps, push=push, slope_rad=slope_rad, friction_scale=friction_scale,
-                mass_scale=mass_scale)
+                mass_scale=mass_scale, floor_elevation=floor_elevation)
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of controllers (F, G): how each unpushed episode ends and its
@@ -186,6 +188,7 @@ class PinoControllerProblem(RobotProblem):
         """MJCF of the robot, carrying every simulation setting of the run."""
         xml = self.robot.mjcf(None, self.robot.spec, timestep_s=self.sim.timestep_s,
                               integrator=MJCF_INTEGRATORS[self.sim.integrator],
+                              rough_floor_m=self.sim.rough_max_m,
                               name=f"{self.robot.name}")
         return mjcf.with_settings(xml, self.sim)
 
