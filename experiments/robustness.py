@@ -149,18 +149,16 @@ def main(argv=None) -> int:
     parser.add_argument("--push-at-s", type=float, default=2.5)
     parser.add_argument("--slope-deg", type=float, default=0.0,
                         help="also walk downhill and uphill at this slope [deg] (0: flat only)")
-    parser.add_argument("--mass-scale", type=float, default=0.0,
-                        help="also walk with the links' masses scaled by up to this fraction")
-    parser.add_argument("--mass-draws", type=int, default=4,
-                        help="how many draws of the link masses (with --mass-scale)")
-    parser.add_argument("--mass-seed", type=int, default=1000,
-                        help="the seed of those draws (not one the evolution used)")
-    parser.add_argument("--rough-m", type=float, default=0.0,
-                        help="also walk on rough floors whose bumps reach up to this [m]")
-    parser.add_argument("--rough-draws", type=int, default=4,
-                        help="how many rough floors (with --rough-m)")
-    parser.add_argument("--rough-seed", type=int, default=2000,
-                        help="the seed of those floors (not one the evolution used)")
+    for size, kind, seed, what in (
+            ("--mass-scale", "mass", 1000,
+             "also walk with the links' masses scaled by up to this fraction"),
+            ("--rough-m", "rough", 2000,
+             "also walk on rough floors whose bumps reach up to this [m]")):
+        parser.add_argument(size, type=float, default=0.0, help=what)
+        parser.add_argument(f"--{kind}-draws", type=int, default=4,
+                            help=f"how many draws (with {size})")
+        parser.add_argument(f"--{kind}-seed", type=int, default=seed,
+                            help="the seed of those draws (not one the evolution used)")
     parser.add_argument("--only", choices=("pushes", "masses", "rough"), default=None,
                         help="only the unpushed episode and these conditions")
     parser.add_argument("--workers", type=int, default=2, help="processes (1: this one)")

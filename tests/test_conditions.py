@@ -86,6 +86,18 @@ def test_link_masses_are_drawn_within_the_range_one_factor_a_body():
     np.testing.assert_array_equal(plain.velocity_m_s, drawn.push.velocity_m_s)
 
 
+def jitted_massed(model, factors):
+    """`massed(model, None, factors)` compiled (op by op, deriving the constants of two models
+    took most of a minute on the 2-core CPU), its in_axes taken from the trace."""
+    static = {}
+
+    def run(model, factors):
+        models, static["axes"] = massed(model, None, factors)
+        return models
+
+    return jax.jit(run)(model, factors), static["axes"]
+
+
 def test_massed_models_scale_each_body_and_derive_its_constants_again():
     """Doubling every link doubles the subtree masses and lowers every inverse weight (less
     than by half: the motors' armature is not scaled) and raises the mean inertia; factors of
@@ -94,7 +106,7 @@ def test_massed_models_scale_each_body_and_derive_its_constants_again():
     problem = coevolution.problem_for(SimConfig())
     model, nbody = problem.model, problem.model.nbody
     factors = jnp.stack([jnp.ones(nbody), jnp.full(nbody, 2.0).at[0].set(1.0)])
-    models, axes = massed(model, None, factors)
+    models, axes = jitted_massed(model, factors)
     assert axes.body_mass == 0 and axes.body_invweight0 == 0 and axes.stat.meaninertia == 0
     same, double = (rollout._take(models, axes, i) for i in range(2))
     for name in ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0",

@@ -102,12 +102,12 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
     `SimConfig.mass_scale_max`): the constants MJX derives again are the C engine's after
     `mj_setConst`, and the falling robot's MJX episode and its replay under the same masses
     agree as with the robot's own masses, which give another episode."""
-    from pinojax.problems.robot import massed
+    from test_conditions import jitted_massed
 
     edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
     scale = np.random.default_rng(0).uniform(0.9, 1.1, edited.nbody)
     scale[0] = 1.0
-    models, axes = massed(edited, None, jnp.asarray(scale)[None])
+    models, axes = jitted_massed(edited, jnp.asarray(scale)[None])
     heavy = rollout._take(models, axes, 0)
     native_model = BIPED10.compile(LENGTHS)
     replay.scale_masses(native_model, scale)
@@ -150,8 +150,7 @@ def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlie
     grid = layout.floor
     x = grid.vertices_m()[..., 0].ravel()
     ridge = np.where((x > 0.12) & (x < 0.3), 0.75, 0.0)
-    model = edit_model(rollout.configure(mj_model, PHYSICS_SIM),  # its own geom ids
-                       BIPED10.morphology_index(mj_model), jnp.array(LENGTHS))
+    model = rollout.configure(mj_model, PHYSICS_SIM)  # compiled with LENGTHS: no edit
     models, axes = roughened(model, None, jnp.asarray(ridge)[None], grid)
     spec = rollout.Episode(layout, PHYSICS_SIM, biped["controller"], **biped["pd"])
     params = controller_params(1.2, 1.0, 0.2, 0.5)
