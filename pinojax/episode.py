@@ -15,7 +15,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from pinojax import gait
+from pinojax import floor, gait
 from pinojax.sim_config import SimConfig
 
 
@@ -96,15 +96,26 @@ class StepReading:
 def lowest_fall_points(xp, capsule_z_m, axis_z, half_length_m, radius_m, floor_m=0.0):
     """Lowest point of each fall capsule above the floor [m]: its centre's height less
     |axis_z| x its half length less its radius (`axis_z` is the z component of the capsule's
-    axis), less the floor's height under it, `floor_m` (`lower_end_xy`; 0 on the plane)."""
+    axis), less the floor's height under it, `floor_m` (`floor_under_capsules`)."""
     return capsule_z_m - xp.abs(axis_z) * half_length_m - radius_m - floor_m
 
 
-def lower_end_xy(xp, centre_xy_m, axis, half_length_m):
-    """(x, y) [m] of the lower end of each capsule's segment: the centre (..., 2) moved half
-    the length along its axis (..., 3), downwards; where the floor under a capsule is read."""
+def floor_under_capsules(xp, grid, elevation, centre_m, axis, half_length_m):
+    """Height of the floor [m] under the lower end of each capsule's segment (its centre
+    (F, 3) moved half its length along its axis (F, 3), downwards): `pinojax.floor.height`
+    there on a rough floor (`grid`, `elevation`), 0 on the plane (`grid` None)."""
+    if grid is None:
+        return 0.0
     down = -xp.where(axis[..., 2] >= 0, 1.0, -1.0)
-    return centre_xy_m + (down * half_length_m)[..., None] * axis[..., :2]
+    end = centre_m[..., :2] + (down * half_length_m)[..., None] * axis[..., :2]
+    return floor.height(xp, grid, elevation, end[..., 0], end[..., 1])
+
+
+def foot_heights(xp, grid, elevation, sphere_centre_m, radius_m):
+    """Height of each foot's lowest contact sphere above the floor under it (2,) [m], of the
+    spheres' centres (2, S, 3) and radii (2, S) (`grid` None: the plane)."""
+    under = floor.height(xp, grid, elevation, sphere_centre_m[..., 0], sphere_centre_m[..., 1])
+    return xp.min(sphere_centre_m[..., 2] - radius_m - under, axis=1)
 
 
 def tilt_deg(xp, axis_z_z):

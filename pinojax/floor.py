@@ -97,6 +97,12 @@ class Grid:
         return (np.linalg.norm(self.vertices_m(), axis=-1) <= FLAT_RADIUS_M).ravel()
 
 
+def elevation(model, grid: Grid | None):
+    """The rough floor's elevation data (nrow * ncol,) of `model` (MJX's or the C engine's),
+    or None on the plane (`grid` None)."""
+    return None if grid is None else model.hfield_data[grid.adr:grid.adr + grid.size]
+
+
 def bumps(xp, uniform, roughness_m, grid: Grid):
     """Elevation data (..., nrow * ncol) in [0, 1] of floors whose bumps are `uniform`
     (..., nrow * ncol) in [0, 1] times their roughness (...,) [m], flat on the start patch."""

@@ -18,7 +18,7 @@ from pinojax import episode, floor, gait
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import floor_elevation, slope_gravity, trunk_pitch_roll, with_options
+from pinojax.rollout import slope_gravity, trunk_pitch_roll, with_options
 from pinojax.sim_config import SimConfig
 
 
@@ -83,11 +83,8 @@ def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
     torque_integral, energy, power_max = (np.float64(x) for x in effort)
     axis = data.geom_xmat[geoms][:, [2, 5, 8]]  # xmat row-major: its column 2
     half_length = model.geom_size[geoms, 1]
-    under = 0.0
-    if layout.floor is not None:
-        end = episode.lower_end_xy(np, data.geom_xpos[geoms, :2], axis, half_length)
-        under = floor.height(np, layout.floor, floor_elevation(model, layout), end[:, 0],
-                             end[:, 1])
+    under = episode.floor_under_capsules(np, layout.floor, floor.elevation(model, layout.floor),
+                                         data.geom_xpos[geoms], axis, half_length)
     return episode.StepReading(
         time_s=np.float64(data.time), com_m=data.subtree_com[layout.root_body].copy(),
         lowest_fall_point_m=episode.lowest_fall_points(
@@ -102,11 +99,9 @@ def native_step_reading(model: mujoco.MjModel, data: mujoco.MjData, layout: Layo
 
 def native_foot_heights(model: mujoco.MjModel, data: mujoco.MjData, layout: Layout):
     """Height of each foot's lowest contact sphere above the floor under it (2,) [m]."""
-    xpos = data.geom_xpos[layout.foot_geoms]
-    under = floor.height(np, layout.floor, floor_elevation(model, layout), xpos[..., 0],
-                         xpos[..., 1])
-    bottom = xpos[..., 2] - model.geom_size[layout.foot_geoms, 0] - under
-    return bottom.min(axis=1)
+    return episode.foot_heights(np, layout.floor, floor.elevation(model, layout.floor),
+                                data.geom_xpos[layout.foot_geoms],
+                                model.geom_size[layout.foot_geoms, 0])
 
 
 def native_summary(tally: episode.Tally, sim: SimConfig) -> dict:

@@ -191,20 +191,11 @@ def observe(model: mjx.Model, data: mjx.Data, layout: Layout) -> Observation:
         time_s=data.time)
 
 
-def floor_elevation(model, layout: Layout):
-    """The rough floor's elevation data (nrow * ncol,) of `model` (MJX's or the C engine's),
-    or None on the plane (`pinojax.floor`)."""
-    grid = layout.floor
-    return None if grid is None else model.hfield_data[grid.adr:grid.adr + grid.size]
-
-
 def foot_heights(model: mjx.Model, data: mjx.Data, layout: Layout) -> jax.Array:
     """Height of each foot's lowest contact sphere above the floor under it (2,) [m]."""
-    xpos = data.geom_xpos[layout.foot_geoms]
-    under = floor.height(jnp, layout.floor, floor_elevation(model, layout), xpos[..., 0],
-                         xpos[..., 1])
-    bottom = xpos[..., 2] - model.geom_size[layout.foot_geoms, 0] - under
-    return jnp.min(bottom, axis=1)
+    return episode.foot_heights(jnp, layout.floor, floor.elevation(model, layout.floor),
+                                data.geom_xpos[layout.foot_geoms],
+                                model.geom_size[layout.foot_geoms, 0])
 
 
 @jax.tree_util.register_dataclass
@@ -232,11 +223,8 @@ def read_step(model: mjx.Model, data: mjx.Data, layout: Layout, torque_integral,
     step whose effort was `torque_integral` [N*m*s], `energy` [J] and `power_max` [W]."""
     geoms = layout.fall_geoms
     axis, half_length = data.geom_xmat[geoms, :, 2], model.geom_size[geoms, 1]
-    under = 0.0
-    if layout.floor is not None:
-        end = episode.lower_end_xy(jnp, data.geom_xpos[geoms, :2], axis, half_length)
-        under = floor.height(jnp, layout.floor, floor_elevation(model, layout), end[:, 0],
-                             end[:, 1])
+    under = episode.floor_under_capsules(jnp, layout.floor, floor.elevation(model, layout.floor),
+                                         data.geom_xpos[geoms], axis, half_length)
     return episode.StepReading(
         time_s=data.time, com_m=data.subtree_com[layout.root_body],
         lowest_fall_point_m=episode.lowest_fall_points(
