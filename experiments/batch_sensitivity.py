@@ -42,7 +42,7 @@ class BatchSensitivity:
     x64: bool = False
     """Simulate in float64 instead of float32."""
     objectives: tuple[str, ...] = ("walk", "distance")
-    """Objectives to report (`pinojax.objectives`): the default, capped at a walking pace,
+    """Objectives to report (`pinojax.problems.objectives`): the default, capped at a walking pace,
     and eq. 10's distance, which is not capped and shows every move."""
     seed: int = 0
     """Seed of the random genomes that fill the batches."""

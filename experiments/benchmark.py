@@ -51,14 +51,15 @@ import numpy as np
 import tyro
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from pinojax import cli, morphology, rollout
-from pinojax._mjx import mjx
+from pinojax import cli
+from pinojax.engine import morphology, rollout
+from pinojax.engine._mjx import mjx
 from pinojax.control import cpg_walker
 from pinojax.io.results import read_population, versions
 from pinojax.problems import coevolution
-from pinojax.replay import initial_state_native
+from pinojax.engine.replay import initial_state_native
 from pinojax.robots import BIPED10, Layout, biped10
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 GPU_SIZES = "8,100,1000,4096,16384"
 CPU_SIZES = "8,100"

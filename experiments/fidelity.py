@@ -20,7 +20,7 @@ robot that walks farthest under the candidate, and the share of robots within 5%
     python experiments/fidelity.py runs/paper --top 32 --json fidelity.json \
         --candidates solver_iterations=4,line_search_iterations=8 timestep_s=0.002
 
-A candidate is a comma-separated list of `field=value` of `pinojax.sim_config.SimConfig` (any
+A candidate is a comma-separated list of `field=value` of `pinojax.engine.sim_config.SimConfig` (any
 field); the rest of the simulation setting (episode length, fall and stall rules) is the
 run's own, with the controller at every physics step.
 """
@@ -39,10 +39,11 @@ import jax.numpy as jnp
 import numpy as np
 import tyro
 
-from pinojax import cli, replay, runner
+from pinojax import cli, runner
+from pinojax.engine import replay
 from pinojax.problems.coevolution import replay_genome
 from pinojax.config import RunConfig
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import CHECKPOINTS_FOLDER, Checkpointer
 from pinojax.problems import coevolution

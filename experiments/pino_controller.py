@@ -184,7 +184,7 @@ def hand_search(out: Path | None, log=print, grid: dict = GRID) -> dict:
     import jax
     import jax.numpy as jnp
 
-    from pinojax import gait
+    from pinojax.engine import gait
     from pinojax.problems import pino_controller as pc
 
     unperturbed = dataclasses.replace(pc.SIM, push_max_m_s=0.0, friction_scale_min=1.0,

@@ -9,7 +9,7 @@ Draws `--genomes` uniformly random genomes of experiment A's problem (seed `--se
 gait `--gait` (symmetric, the default, or paper), simulates them unpushed in MJX under the
 problem's setting (float32, Euler at 1 ms, 10-s episodes) and prints the share that stay up the
 whole episode, that fall and stall, the median time alive, the steps, the walkers
-(`pinojax.gait.walks`: upright, alternating steps, 0.05 m/s forward) and the median and best
+(`pinojax.engine.gait.walks`: upright, alternating steps, 0.05 m/s forward) and the median and best
 fitness under `pino` and `pino_walk`. `--kp` (the walking joints' PD stiffness, kd = kp / 100)
 and `--knee` (the initial knee bend) change the robot, `--fade-in` and `--uncentred` the target
 law. `--json` saves the numbers.
@@ -27,7 +27,8 @@ import time
 import jax
 import numpy as np
 
-from pinojax import gait, objectives
+from pinojax.engine import gait
+from pinojax.problems import objectives
 from pinojax.problems import pino_controller as pc
 from pinojax.robots import PINO26
 

@@ -25,7 +25,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pinojax import gait, objectives, problems
+from pinojax import problems
+from pinojax.engine import gait
+from pinojax.problems import objectives
 from pinojax.config import RunConfig
 from pinojax.problems import pino_controller as pc
 

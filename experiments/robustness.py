@@ -15,9 +15,9 @@ unpushed with each link's mass and inertia scaled by a factor in [1 - F, 1 + F],
 --mass-seed (`mass_draws`: the same N bodies for every folder and seed; as the evolution's
 `--mass-scale-max`, `replay.scale_masses`); with --rough-m R and --rough-draws N also unpushed
 on N rough floors whose bumps are uniform up to R (`rough_draws`: heightfields of
-`pinojax.floor`, from --rough-seed, the same N floors for every folder and seed; as the
+`pinojax.engine.floor`, from --rough-seed, the same N floors for every folder and seed; as the
 evolution's `--rough-max-m`, at its largest roughness). An episode *survives* when it runs to its end without a fall, stall or
-divergence; it *walks* as `pinojax.gait.walks` says. The table gives, per folder and condition,
+divergence; it *walks* as `pinojax.engine.gait.walks` says. The table gives, per folder and condition,
 the share of seeds that survive and walk and the forward distance (mean +- std over seeds);
 --json writes every episode.
 """
@@ -52,9 +52,9 @@ def mass_draws(nbody: int, count: int, scale: float, seed: int) -> np.ndarray:
 
 
 def rough_draws(grid, count: int, roughness_m: float, seed: int) -> np.ndarray:
-    """(count, nrow * ncol) elevation data of rough floors (`pinojax.floor.bumps`) whose bumps
+    """(count, nrow * ncol) elevation data of rough floors (`pinojax.engine.floor.bumps`) whose bumps
     are uniform between 0 and `roughness_m` [m]: the held-out floors, the same for any robot."""
-    from pinojax import floor
+    from pinojax.engine import floor
 
     uniform = np.random.default_rng(seed).uniform(0.0, 1.0, (count, grid.size))
     return floor.bumps(np, uniform, np.full(count, roughness_m), grid)
@@ -64,11 +64,12 @@ def episode(job: tuple) -> dict:
     """One C-engine episode: (folder, seed folder, problem name, condition, episode s, push
     size m/s, push time s, slope deg, (mass scale, mass seed, mass draws), (roughness m,
     rough seed, rough draws)) -> its row."""
-    from pinojax import gait, problems
+    from pinojax import problems
+    from pinojax.engine import gait
     from pinojax.config import RunConfig
-    from pinojax.io import mjcf
-    from pinojax.rollout import Push
-    from pinojax.sim_config import SimConfig
+    from pinojax.engine import mjcf
+    from pinojax.engine.rollout import Push
+    from pinojax.engine.sim_config import SimConfig
 
     (folder, seed_dir, problem_name, condition, episode_s, push_m_s, push_at_s, slope_deg,
      (mass_scale, mass_seed, mass_count), (rough_m, rough_seed, rough_count)) = job

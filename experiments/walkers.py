@@ -8,7 +8,7 @@ each seed's genome.json, robot.xml and trajectory.npz into OUT/seed-<k>/, replay
 the C engine (float64) on that robot.xml (replay.json), draws filmstrip.png and stride.png
 (one stride, close up from the side), and checks the gait a second time from the recorded qpos
 alone: the feet's and the centre of mass's heights come from the C engine's forward kinematics
-of each recorded pose, and the steps are counted from those (`pinojax.gait`). With --episode-s
+of each recorded pose, and the steps are counted from those (`pinojax.engine.gait`). With --episode-s
 each robot is recorded again in MJX (unpushed) for that long instead of copied, and replayed
 in the C engine for as long; with --rechoose K as well, each seed's robot is first chosen
 again for that episode among K of its genomes (`rechosen`). It prints a table and writes OUT/summary.json and OUT/summary.md.
@@ -26,8 +26,10 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
-from pinojax import gait, problems, replay
-from pinojax.io import mjcf, results
+from pinojax import problems
+from pinojax.engine import gait, replay
+from pinojax.engine import mjcf
+from pinojax.io import results
 from pinojax.io.checkpoint import CheckpointError
 from pinojax.problems.coevolution import PAPER_BODY_M, show
 from pinojax.robots import BIPED10, Layout

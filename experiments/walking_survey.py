@@ -7,7 +7,7 @@ Draws `--genomes` uniformly random genomes of the co-evolution problem (seed `--
 segments named by `--set SEGMENT=GENE` (a gene value in [0, 1], for every gene of the segment),
 simulates them in MJX under the default setting (float32, 5 s episodes) and prints the share
 that survive the episode, fall and stall, the median time alive, the steps, the walkers
-(`pinojax.gait.walks`) and the median and best eq. 10 and walk fitness. `--json` saves them.
+(`pinojax.engine.gait.walks`) and the median and best eq. 10 and walk fitness. `--json` saves them.
 """
 
 from __future__ import annotations
@@ -21,9 +21,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pinojax import gait, objectives
+from pinojax.engine import gait
+from pinojax.problems import objectives
 from pinojax.problems.coevolution import LAYOUT, CoevolutionProblem
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 
 def survey(genomes: int, seed: int, settings: dict[str, float], sim: SimConfig) -> dict:

@@ -38,11 +38,11 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import benchmark  # noqa: E402  (describe_device)
 
-from pinojax import rollout  # noqa: E402
-from pinojax._mjx import mjx  # noqa: E402
+from pinojax.engine import rollout  # noqa: E402
+from pinojax.engine._mjx import mjx  # noqa: E402
 from pinojax.io.results import versions  # noqa: E402
 from pinojax.robots import BIPED10  # noqa: E402
-from pinojax.sim_config import SimConfig  # noqa: E402
+from pinojax.engine.sim_config import SimConfig  # noqa: E402
 
 FIDELITY_ROBOTS = 64
 

@@ -1,4 +1,4 @@
-"""Helpers of the settings dataclasses (`pinojax.config`, `pinojax.sim_config`): the range
+"""Helpers of the settings dataclasses (`pinojax.config`, `pinojax.engine.sim_config`): the range
 check every numeric field passes, and a field's extra command-line spellings."""
 
 from __future__ import annotations

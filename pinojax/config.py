@@ -3,7 +3,7 @@
 `GAConfig` (the genetic algorithm) and `RunConfig` (a whole run: problem, objectives, seeds,
 checkpoints, and the task's own settings) are what config.json holds and what the command lines
 are generated from (`pinojax.cli`, by tyro, which reads the field docstrings). The settings of
-a robot task's episodes are its own (`pinojax.sim_config.SimConfig`, `RunConfig.sim`); a task
+a robot task's episodes are its own (`pinojax.engine.sim_config.SimConfig`, `RunConfig.sim`); a task
 that simulates nothing has none, and its command line no simulation flags. A new setting is
 one field here or there.
 
@@ -23,7 +23,7 @@ import tyro
 
 from pinojax._fields import aliases, check_ranges
 # The simulation's names, for the code that imported them from here
-from pinojax.sim_config import (ADDED_LATER, INTEGRATORS, MAX_CONTROL_STEPS,  # noqa: F401
+from pinojax.engine.sim_config import (ADDED_LATER, INTEGRATORS, MAX_CONTROL_STEPS,  # noqa: F401
                                 MJCF_INTEGRATORS, SIM_PRESETS, SIM_RANGES, SimConfig)
 
 #: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
@@ -122,7 +122,7 @@ class RunConfig:
     """Generations to run (with --resume: the total to reach)."""
     ga: GAConfig = GAConfig()
     sim: Annotated[Optional[SimConfig], tyro.conf.AvoidSubcommands] = SimConfig()
-    """How the task simulates its episodes (`pinojax.sim_config`): the robot tasks' settings;
+    """How the task simulates its episodes (`pinojax.engine.sim_config`): the robot tasks' settings;
     None for a task that simulates nothing (its presets say so, and its command line has no
     simulation flags)."""
     seed: int = 0

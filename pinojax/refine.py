@@ -10,9 +10,9 @@ dx_t [m] is the forward (+x) step of the centre of mass in control step t, tilt_
 upper body's tilt from vertical, z_t [m] the height of the centre of mass and z_0 its start,
 tilt_max and h the run's upright limits (`SimConfig.upright_tilt_deg`,
 `upright_height_fraction`): J is the forward distance walked while upright (what the
-`walk_distance` objective credits), with the hard "upright" test of `pinojax.gait` smoothed
+`walk_distance` objective credits), with the hard "upright" test of `pinojax.engine.gait` smoothed
 so that it has a gradient. The episode is the MJX rollout of the run
-(`pinojax.rollout.Episode.step`, one Newton iteration, so every step is
+(`pinojax.engine.rollout.Episode.step`, one Newton iteration, so every step is
 reverse-differentiable), never ended early.
 
 The gradient is taken with `jax.grad` through the episode, truncated: the state entering each
@@ -48,9 +48,9 @@ import mujoco
 import numpy as np
 import optax
 
-from pinojax import gait, objectives, replay
-from pinojax.io import mjcf
-from pinojax.sim_config import SimConfig
+from pinojax.engine import gait, mjcf, replay
+from pinojax.engine.sim_config import SimConfig
+from pinojax.problems import objectives
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,10 +43,10 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from pinojax import morphology, rollout  # noqa: E402
+from pinojax.engine import morphology, rollout  # noqa: E402
 from pinojax.control import cpg_walker  # noqa: E402
 from pinojax.robots import BIPED10, Layout  # noqa: E402
-from pinojax.sim_config import SimConfig  # noqa: E402
+from pinojax.engine.sim_config import SimConfig  # noqa: E402
 
 
 @pytest.fixture(scope="session")

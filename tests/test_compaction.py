@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import rollout
+from pinojax.engine import rollout
 from pinojax.config import RunConfig
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 
 def test_compaction_sizes_quarter_the_batch_per_stage():

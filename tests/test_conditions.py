@@ -8,10 +8,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import evolve, rollout
+from pinojax import evolve
+from pinojax.engine import rollout
 from pinojax.problems import coevolution
 from pinojax.problems.robot import Perturbation, massed, sloped
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 SLOPED = SimConfig(slope_max_deg=5.0, episodes_per_genome=3)
 

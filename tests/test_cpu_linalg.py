@@ -1,4 +1,4 @@
-"""The CPU factorizations split below jaxlib's thread-pool fan-out (`pinojax._cpu_linalg`)."""
+"""The CPU factorizations split below jaxlib's thread-pool fan-out (`pinojax.engine._cpu_linalg`)."""
 
 import re
 
@@ -7,9 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import _cpu_linalg
+from pinojax.engine import _cpu_linalg
 
-_cpu_linalg.install()  # as importing pinojax._mjx does
+_cpu_linalg.install()  # as importing pinojax.engine._mjx does
 
 N, BATCH = 16, 300   # a batch of 16 x 16 matrices above the threshold for every routine
 

@@ -1,4 +1,4 @@
-"""The episode's rules (`pinojax.episode`) on constructed readings, in NumPy and in JAX."""
+"""The episode's rules (`pinojax.engine.episode`) on constructed readings, in NumPy and in JAX."""
 
 import dataclasses
 
@@ -7,8 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import episode
-from pinojax.sim_config import SimConfig
+from pinojax.engine import episode
+from pinojax.engine.sim_config import SimConfig
 
 SIM = SimConfig(timestep_s=0.001, episode_s=2.0, stall_time_s=0.5)
 DT = SIM.control_dt_s

@@ -13,7 +13,7 @@ import pytest
 from conftest import load_experiment
 from pinojax import cli, problems, runner
 from pinojax.config import GAConfig, RunConfig
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer
 

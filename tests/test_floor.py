@@ -1,4 +1,4 @@
-"""The rough floor (`pinojax.floor`): its surface is MuJoCo's, its bumps are as drawn, and the
+"""The rough floor (`pinojax.engine.floor`): its surface is MuJoCo's, its bumps are as drawn, and the
 episode's rules measure heights from it."""
 
 import dataclasses
@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from pinojax import floor, rollout
+from pinojax.engine import floor, rollout
 from pinojax.problems import coevolution
 from pinojax.problems.robot import Perturbation, roughened
 from pinojax.robots import BIPED10, Layout
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_bumps_are_uniform_up_to_the_roughness_and_flat_where_the_robot_starts(r
 def test_feet_and_fall_capsules_are_measured_from_the_floor_under_them(rough_model):
     """The rules' heights in both engines: a robot standing on the flat patch has the same
     foot heights as on the plane; raised by the floor under it, they are lower by as much."""
-    from pinojax import replay
+    from pinojax.engine import replay
 
     mj_model, _ = rough_model
     layout = Layout.from_model(BIPED10, mj_model)

@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax import gait
-from pinojax.rollout import EpisodeMetrics
-from pinojax.sim_config import SimConfig
+from pinojax.engine import gait
+from pinojax.engine.rollout import EpisodeMetrics
+from pinojax.engine.sim_config import SimConfig
 
 SIM = SimConfig(episode_s=5.0, control_every=1, timestep_s=0.001)
 UP, DOWN, SHUFFLE = 0.02, 0.0, 0.002  # foot heights [m]: lifted, on the floor, barely lifted
@@ -123,7 +123,7 @@ def test_gait_classes_of_walking_falling_standing_and_moving():
 def test_walking_movability(changes, movability):
     """Experiment C's default movability (`walk_distance`): the forward distance until the
     robot was last upright times the squared share of the 5-s episode it was upright."""
-    from pinojax import objectives
+    from pinojax.problems import objectives
 
     assert float(objectives.walk_distance(walker(**changes), SIM)) == pytest.approx(movability)
 
@@ -140,7 +140,7 @@ def test_walking_movability(changes, movability):
 def test_walk_on_pays_beyond_the_pace_only_for_a_walk(changes, score):
     """`walk_on`: the `walk` objective (0.5 m of credit at the 0.1 m/s pace in 5 s), plus half
     of each metre beyond the pace while the episode stays a walk."""
-    from pinojax import objectives
+    from pinojax.problems import objectives
 
     m = walker(**changes)
     assert float(objectives.walk_on(m, SIM)) == pytest.approx(score)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import build_models, edit_model
-from pinojax import morphology
+from pinojax.engine import morphology
 from pinojax.robots import BIPED10, biped10, get
 
 
@@ -61,6 +61,6 @@ def test_bad_lengths_are_one_line_errors(lengths, words):
 def test_unknown_names_list_the_choices():
     with pytest.raises(ValueError, match="choose one of biped10"):
         get("atlas")
-    from pinojax.sim_config import SimConfig
+    from pinojax.engine.sim_config import SimConfig
     with pytest.raises(ValueError, match="euler, rk4, implicitfast"):
         SimConfig(integrator="implicit")

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from conftest import PHYSICS_SIM, build_models, controller_params, edit_model
-from pinojax import objectives, replay, rollout
+from pinojax.engine import replay, rollout
+from pinojax.problems import objectives
 from pinojax.control import matsuoka
 from pinojax.control.pd import pd_torque
 from pinojax.robots import BIPED10, Layout, biped10
@@ -137,12 +138,12 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
 def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlier(
         biped, nominal_mjx, trajectory_fn):
     """A ridge 1.5 cm high across the robot's path, on the rough floor's heightfield
-    (`pinojax.floor`, its elevation set by `problems.robot.roughened` as the conditions of
+    (`pinojax.engine.floor`, its elevation set by `problems.robot.roughened` as the conditions of
     `SimConfig.rough_max_m` are): the MJX episode and the C engine's replay on the same floor
     agree while the robot is up (the two engines' heightfield contacts are not the same
     points: qpos agrees to 1.1e-4 over the 0.46 s, against 1e-6 on the plane), both end with
     its fall at the same step, and the fall comes earlier than on the flat floor."""
-    from pinojax import floor
+    from pinojax.engine import floor
     from pinojax.problems.robot import roughened
 
     mj_model = BIPED10.compile(LENGTHS, rough_floor_m=0.02)

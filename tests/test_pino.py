@@ -9,11 +9,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from pinojax import objectives, replay, rollout
-from pinojax._mjx import mjx
+from pinojax.engine import replay, rollout
+from pinojax.problems import objectives
+from pinojax.engine._mjx import mjx
 from pinojax.problems import pino_controller as pc
 from pinojax.robots import PINO26, pino
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 SIM = SimConfig(episode_s=0.5, stall_time_s=1e3, solver_iterations=4, line_search_iterations=8,
                 push_max_m_s=0.0)
@@ -413,7 +414,7 @@ def test_the_walking_measure_on_constructed_trajectories():
     second each, while the centre of mass moves forward at 0.06 m/s: 40 alternating steps and
     a walk under experiment A's rule (0.05 m/s); lifts of 4 mm (below the 5-mm clearance)
     count no step; at 0.03 m/s it steps but is too slow to be a walk."""
-    from pinojax import gait
+    from pinojax.engine import gait
 
     sim = dataclasses.replace(TEN_S, timestep_s=0.01)
     t = np.arange(1, 1001) * 0.01

@@ -15,9 +15,9 @@ import pytest
 
 from pinojax import cli, problems
 from pinojax.config import RunConfig
-from pinojax.io import mjcf
+from pinojax.engine import mjcf
 from pinojax.robots import BIPED10
-from pinojax.sim_config import ADDED_LATER, SimConfig
+from pinojax.engine.sim_config import ADDED_LATER, SimConfig
 
 TESTS = pathlib.Path(__file__).resolve().parent
 ZDT_FLAGS = ["--problem", "zdt_problem:make", "--objectives", "f1", "f2", "--pop", "16",
@@ -39,7 +39,7 @@ for algorithm in json.loads(sys.argv[3]):
     assert cli.coevolve_main(flags + ["--generations", "3", "--out", run + "/split"]) == 0
     assert cli.coevolve_main(["--resume", run + "/split", "--problem", "zdt_problem:make",
                               "--generations", "6", "--no-progress", "--no-render"]) == 0
-loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.rollout",
+loaded = [m for m in sys.modules if m.startswith(("mujoco", "pinojax.robots", "pinojax.engine.rollout",
                                                   "pinojax.problems.coevolution"))]
 print("LOADED", json.dumps(loaded))
 """
@@ -151,7 +151,7 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
         missing = [f for f in fields if _flag(f) not in text]
         assert not missing, (name, missing)
     # Each flag sets its field (a value other than the default, of the field's type)
-    from pinojax.sim_config import SIM_RANGES
+    from pinojax.engine.sim_config import SIM_RANGES
 
     for field in fields:
         default = getattr(SimConfig(), field)

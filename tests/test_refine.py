@@ -46,7 +46,7 @@ def test_the_surrogate_is_the_walk_and_its_gradient_is_truncated(walker):
 
 def test_the_gene_mask_keeps_the_body_unless_asked():
     from pinojax.problems import coevolution
-    from pinojax.sim_config import SimConfig
+    from pinojax.engine.sim_config import SimConfig
 
     problem = coevolution.problem_for(SimConfig())
     body = refine.gene_mask(problem, morphology=False)

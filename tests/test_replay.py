@@ -8,8 +8,8 @@ import pytest
 
 from pinojax.problems.coevolution import replay_genome
 from pinojax.robots import BIPED10
-from pinojax.rollout import Push
-from pinojax.sim_config import SimConfig
+from pinojax.engine.rollout import Push
+from pinojax.engine.sim_config import SimConfig
 
 WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "walkers" / "seed-0"
 
@@ -75,7 +75,7 @@ def test_the_robustness_check_replays_every_seed_under_every_condition(tmp_path,
     draws = robustness.mass_draws(11, 2, 0.5, 1000)
     assert np.all(draws[:, 0] == 1) and np.all((draws >= 0.5) & (draws <= 1.5))
     np.testing.assert_array_equal(draws, robustness.mass_draws(11, 2, 0.5, 1000))
-    from pinojax import floor
+    from pinojax.engine import floor
     grid = floor.Grid.from_model(BIPED10.compile(rough_floor_m=0.03))
     floors = robustness.rough_draws(grid, 2, 0.03, 2000)
     np.testing.assert_array_equal(floors, robustness.rough_draws(grid, 2, 0.03, 2000))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import build_models
-from pinojax import rollout
+from pinojax.engine import rollout
 from pinojax.problems import coevolution
 from pinojax.problems.coevolution import LAYOUT
 from pinojax.robots import BIPED10

@@ -149,7 +149,7 @@ def test_a_task_without_a_simulation_has_no_simulation_flags(capsys):
     settings, so a simulation flag is refused in one line and --help lists none; a robot task
     given no simulation settings says so in one line."""
     from pinojax.config import RunConfig
-    from pinojax.sim_config import SimConfig
+    from pinojax.engine.sim_config import SimConfig
 
     with pytest.raises(SystemExit) as exit_:
         cli.coevolve_main(["--problem", "sphere", "--timestep-s", "0.01", "--generations", "1"])
@@ -217,7 +217,7 @@ def test_the_paper_body_task_evolves_the_controller_on_the_papers_body():
 
     from pinojax.config import RunConfig
     from pinojax.problems import coevolution
-    from pinojax.sim_config import SimConfig
+    from pinojax.engine.sim_config import SimConfig
 
     sim = SimConfig(episode_s=0.01)
     body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))

@@ -10,19 +10,19 @@ import sys
 import mujoco
 import pytest
 
-from pinojax import replay
+from pinojax.engine import replay
 from pinojax.io import results
 from pinojax.problems.coevolution import replay_genome, show
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 WALKER = pathlib.Path(__file__).resolve().parents[1] / "experiments/results/walkers/seed-0"
 
 MJX_FLOAT32 = """
 import json, sys
 import jax.numpy as jnp
-from pinojax import gait
+from pinojax.engine import gait
 from pinojax.problems.coevolution import CoevolutionProblem
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 genes = json.load(open(sys.argv[1]))["genes"]
 problem = CoevolutionProblem(SimConfig())
 record, metrics = problem.jit_trajectory(jnp.asarray(genes, jnp.float32))

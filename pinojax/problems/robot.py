@@ -30,10 +30,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import floor, morphology, objectives, rollout
+from pinojax.engine import floor, morphology, rollout
+from pinojax.problems import objectives
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 
 @jax.tree_util.register_dataclass
@@ -47,7 +48,7 @@ class Perturbation:
     friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
     slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
     mass_scale: jax.Array | None = None  # (N, nbody) factor on each body's mass and inertia
-    floor_elevation: jax.Array | None = None  # (N, nrow * ncol) the rough floor (`pinojax.floor`)
+    floor_elevation: jax.Array | None = None  # (N, nrow * ncol) the rough floor (`pinojax.engine.floor`)
 
 
 def _unbatched(models, in_axes):
@@ -117,7 +118,7 @@ class RobotProblem:
     robot: Robot
 
     native_objectives: tuple[str, ...] = tuple(objectives.REGISTRY)
-    """The objectives the C engine's replay can score (`pinojax.replay.native_episode`)."""
+    """The objectives the C engine's replay can score (`pinojax.engine.replay.native_episode`)."""
     varies_friction: bool = True
     """Whether the conditions of an evaluation may scale the floor's friction
     (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""

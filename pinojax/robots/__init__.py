@@ -2,7 +2,7 @@
 
 A robot knows nothing of evolution. `get(name)` returns its `Robot` description; `Layout`
 holds the static indices into its compiled model that the rollout needs. The robot owns its
-morphology edit (which fields its lengths move); `pinojax.morphology` applies any robot's edit.
+morphology edit (which fields its lengths move); `pinojax.engine.morphology` applies any robot's edit.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any, Callable
 import mujoco
 import numpy as np
 
-from pinojax import floor
+from pinojax.engine import floor
 from pinojax.robots import biped10, biped10_edit, pino
 
 
@@ -119,7 +119,7 @@ class Layout:
     root_body: int
     root_qpos: int              # address of the free joint's position
     root_dof: int
-    floor: floor.Grid | None = None  # the rough floor (`pinojax.floor`), None: the plane
+    floor: floor.Grid | None = None  # the rough floor (`pinojax.engine.floor`), None: the plane
 
     @staticmethod
     def from_model(robot: Robot, mj_model: mujoco.MjModel) -> "Layout":

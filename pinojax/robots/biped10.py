@@ -226,7 +226,7 @@ def mjcf(lengths=None, spec: Biped10Spec = DEFAULT_SPEC, *, timestep_s: float = 
     The robot stands with straight legs and its foot spheres touching the floor; this is the
     model's `qpos0`. Actuators are plain motors whose control is the joint torque in N*m,
     limited to the torque limit: the PD law runs in the controller, not in MuJoCo. With
-    `rough_floor_m` > 0 the floor it collides with is the rough floor of `pinojax.floor`
+    `rough_floor_m` > 0 the floor it collides with is the rough floor of `pinojax.engine.floor`
     (flat until an episode sets its elevation) instead of the plane.
     """
     lengths = spec.nominal_lengths_m if lengths is None else tuple(float(v) for v in lengths)

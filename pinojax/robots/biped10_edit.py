@@ -2,7 +2,7 @@
 
 `MorphologyIndex` finds, once, the bodies, geoms and site a length change moves;
 `edit_geometry` computes their new numbers in JAX (what `biped10.mjcf` would write for those
-lengths). `pinojax.morphology.edit_model` applies them and recomputes the derived constants.
+lengths). `pinojax.engine.morphology.edit_model` applies them and recomputes the derived constants.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import mujoco
-from pinojax._mjx import mjx
+from pinojax.engine._mjx import mjx
 
 from pinojax.robots import biped10
 

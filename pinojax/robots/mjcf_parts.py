@@ -3,7 +3,7 @@ corner spheres a foot plate collides through, and the motors and sole sensors.""
 
 from __future__ import annotations
 
-from pinojax import floor
+from pinojax.engine import floor
 
 
 def scene_header(name: str, spec, *, timestep_s: float, integrator: str,
@@ -12,7 +12,7 @@ def scene_header(name: str, spec, *, timestep_s: float, integrator: str,
     next), from the robot's `spec` (its armature_kg_m2, joint_damping_nms, floor_friction and
     contact_timeconst_s). Only geoms of contype 2 (the foot spheres) collide, and only with the
     floor: the plane or, with `rough_floor_m` > 0, the rough floor whose bumps reach that high
-    (`pinojax.floor`; the plane is then only seen)."""
+    (`pinojax.engine.floor`; the plane is then only seen)."""
     armature_kg_m2, joint_damping_nms = spec.armature_kg_m2, spec.joint_damping_nms
     floor_friction, contact_timeconst_s = spec.floor_friction, spec.contact_timeconst_s
     rough_asset = rough_geom = ""

@@ -293,7 +293,7 @@ def mjcf(lengths=None, spec: PinoSpec = DEFAULT_SPEC, *, timestep_s: float = 0.0
 
     It stands with straight legs, its foot spheres on the floor (`qpos0`); every joint has a
     motor whose control is the joint torque [N*m], limited to its servo's torque. With
-    `rough_floor_m` > 0 it stands on the rough floor of `pinojax.floor` instead of the plane.
+    `rough_floor_m` > 0 it stands on the rough floor of `pinojax.engine.floor` instead of the plane.
     """
     if lengths is not None and len(lengths):
         raise ValueError("the PINO humanoid has no evolvable lengths")

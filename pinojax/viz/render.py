@@ -5,7 +5,7 @@ Rendering runs in native MuJoCo (the C engine), outside any jitted code: give it
 
 OpenGL backend. `mujoco.Renderer` needs an OpenGL context, and MuJoCo decides which kind from the
 environment variable `MUJOCO_GL`, read once, when `import mujoco` first runs; `import pinojax`
-sets it first (`pinojax._gl`: the user's choice, else EGL, else OSMesa). When none works this
+sets it first (`pinojax.engine._gl`: the user's choice, else EGL, else OSMesa). When none works this
 module raises `RenderError`, one line naming `scripts/install_render_deps.sh`. On Debian, `bash scripts/install_render_deps.sh` installs what EGL needs (add `--osmesa` for the
 fallback).
 
@@ -24,7 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from pinojax import _gl
+from pinojax.engine import _gl
 
 INSTALL_SCRIPT = "scripts/install_render_deps.sh"
 
@@ -69,7 +69,7 @@ def _renderer_class() -> type:
 
 def select_gl_backend() -> str:
     """The OpenGL backend `mujoco.Renderer` uses: `MUJOCO_GL`, as the user set it or as
-    `import pinojax` chose it (`pinojax._gl`), lower-cased.
+    `import pinojax` chose it (`pinojax.engine._gl`), lower-cased.
 
     Raises:
       RenderError: `MUJOCO_GL` is unset: no headless backend works here, or mujoco was imported

@@ -20,16 +20,16 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import gait, morphology, replay, rollout
-from pinojax.sim_config import MJCF_INTEGRATORS, SimConfig
+from pinojax.engine import gait, morphology, replay, rollout
+from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
-from pinojax.io import mjcf
+from pinojax.engine import mjcf
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
-#: Objectives the C engine's replay can score (`pinojax.replay.native_episode`).
+#: Objectives the C engine's replay can score (`pinojax.engine.replay.native_episode`).
 NATIVE_OBJECTIVES = ("walk", "distance", "movability", "forward")
 
 LAYOUT = GenomeLayout((
@@ -219,7 +219,7 @@ class CoevolutionProblem(RobotProblem):
     def describe(self, genes) -> dict:
         """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
         unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), its `gait`
-        class (`pinojax.gait.classify`: walks, falls, stands still or moves), and `trivial`:
+        class (`pinojax.engine.gait.classify`: walks, falls, stands still or moves), and `trivial`:
         "falls at once" (falls in the first tenth of the episode) or "stands still" (does not
         fall, moves less than 5 cm), else "".
 
@@ -347,8 +347,8 @@ def replay_genome(genes, sim, *, mj_model: mujoco.MjModel | None = None,
     `problem` decodes the genome (default: the co-evolution's, `problem_for(sim)`); `push`
     shoves the robot once, as in the rollout, `slope_rad` tilts the floor, `friction_scale`
     scales its friction, `mass_scale` (nbody,) the links' masses and `floor_elevation`
-    (nrow * ncol,) shapes a rough floor (`pinojax.replay.native_episode`).
-    See `pinojax.replay.native_episode` for the record and the metrics.
+    (nrow * ncol,) shapes a rough floor (`pinojax.engine.replay.native_episode`).
+    See `pinojax.engine.replay.native_episode` for the record and the metrics.
     """
     problem = problem_for(sim) if problem is None else problem  # built outside the x64 context
     pushed = None if push is None else (float(np.asarray(push.time_s)),

@@ -12,7 +12,7 @@ writes, beside what the run wrote:
 
 The native replay re-simulates the best genome in the C engine (`mujoco.mj_step` on the model
 compiled from best/robot.xml), with the same JAX controller and PD law
-(`pinojax.replay.native_episode`), for the whole episode, and scores it by the rollout's rules.
+(`pinojax.engine.replay.native_episode`), for the whole episode, and scores it by the rollout's rules.
 It checks that a walker evolved in MJX also walks in plain MuJoCo. The replay is float64
 throughout (the C engine is float64; the controller runs under `jax.enable_x64`); an MJX run
 made in float32, as on a GPU, therefore drifts from it, and a chaotic gait can end differently.
@@ -31,9 +31,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from pinojax import problems, replay
+from pinojax import problems
+from pinojax.engine import replay
 from pinojax.config import RunConfig
-from pinojax.io import mjcf, results
+from pinojax.engine import mjcf
+from pinojax.io import results
 from pinojax.io.checkpoint import CheckpointError
 
 VIDEO_FPS = 30.0
@@ -161,10 +163,10 @@ def write_filmstrip(run: Run, path=None) -> str:
 
 
 def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
-    """Sample indices at which the left foot touches down, as `pinojax.gait` counts a step: it
+    """Sample indices at which the left foot touches down, as `pinojax.engine.gait` counts a step: it
     rose above `sim.step_clearance_m` since its last touchdown and is back within
     `sim.touchdown_height_m` of the floor. `foot_height_m` is (T, 2), left then right."""
-    from pinojax import gait
+    from pinojax.engine import gait
 
     counter, found = gait.start_counter(np), []
     for index, heights in enumerate(np.asarray(foot_height_m)):

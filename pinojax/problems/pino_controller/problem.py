@@ -23,7 +23,7 @@ eq. 1 are registered (`GAITS`):
 Why the symmetric gait is the default, with the surveys behind its ranges: experiments/PINO.md.
 
 The default objective is `pino_walk` (eq. 2 read so that walking, not standing, earns the time
-term; `pinojax.objectives.pino_walk`) over a 10-s episode; `pino` is eq. 2 as read before.
+term; `pinojax.problems.objectives.pino_walk`) over a 10-s episode; `pino` is eq. 2 as read before.
 
 `hand_designed_gait` is a reference gait written from first principles (not by this GA), and
 `compare` scores a gait over perturbed starts (pushes, floor friction), for the paper's claim
@@ -42,13 +42,15 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax import gait, objectives, replay, rollout
+from pinojax.engine import gait, replay, rollout
+from pinojax.problems import objectives
 from pinojax.config import GAConfig, RunConfig
-from pinojax.sim_config import MJCF_INTEGRATORS, SimConfig
+from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout
-from pinojax.io import mjcf, results
+from pinojax.engine import mjcf
+from pinojax.io import results
 from pinojax.problems.robot import Perturbation, RobotProblem
 from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
@@ -164,7 +166,7 @@ class PinoControllerProblem(RobotProblem):
         where `push` says (a `rollout.Push`), on a floor of `slope_rad` and `friction_scale`,
         its links' masses scaled by `mass_scale` (nbody,) and its rough floor shaped by
         `floor_elevation` (nrow * ncol,) if given, as
-        `pinojax.replay.native_episode` steps it."""
+        `pinojax.engine.replay.native_episode` steps it."""
         mj_model = self.mj_model if mj_model is None else mj_model
         with jax.enable_x64(True):
             params = self.decode(jnp.asarray(genes, jnp.float64))
@@ -178,7 +180,7 @@ class PinoControllerProblem(RobotProblem):
 
     def describe(self, genes) -> dict:
         """pareto.csv's columns of controllers (F, G): how each unpushed episode ends and its
-        `gait` class (`pinojax.gait.classify`)."""
+        `gait` class (`pinojax.engine.gait.classify`)."""
         m = rollout.evaluate_padded(self.jit_evaluate, genes)
         return {"time_alive_s": m.time_alive_s, "distance_m": m.distance_m, "fell": m.fell,
                 "stalled": m.stalled, "walks": np.asarray(gait.walks(m, self.sim)),

@@ -1,7 +1,8 @@
 """XLA compile seconds of pieces of the rollout, each jitted alone (2-core CPU): `python pieces.py [models start steploop evaluate edit derived kin fwd]`."""
 import functools, sys, time
 import jax, jax.numpy as jnp
-from pinojax import problems, runner, rollout, morphology
+from pinojax import problems, runner
+from pinojax.engine import rollout, morphology
 from mujoco import mjx
 
 config = runner.PRESETS["default"]

@@ -11,9 +11,9 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax._mjx import mjx
+from pinojax.engine._mjx import mjx
 from pinojax.config import SimConfig
-from pinojax import rollout
+from pinojax.engine import rollout
 from pinojax.problems.coevolution import CoevolutionProblem
 n = int(sys.argv[1])
 p = CoevolutionProblem(SimConfig())

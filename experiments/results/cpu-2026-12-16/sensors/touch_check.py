@@ -9,10 +9,10 @@ import sys
 import jax
 import numpy as np
 
-from pinojax._mjx import mjx
+from pinojax.engine._mjx import mjx
 from pinojax.config import SimConfig
 from pinojax.problems.coevolution import CoevolutionProblem
-from pinojax import rollout
+from pinojax.engine import rollout
 p = CoevolutionProblem(SimConfig())
 layout, sim = p.layout, p.sim
 model_on = mjx.put_model(rollout.with_options(p.mj_model, sim))

@@ -1,7 +1,7 @@
 import sys, dataclasses
 import jax, jax.numpy as jnp
 from mujoco import mjx
-from pinojax import rollout
+from pinojax.engine import rollout
 if sys.argv[1] == "light":
     def initial_data(model, layout, initial, penetration_m=0.0):
         qpos = model.qpos0.at[layout.joint_qpos].set(initial.joint_angles_rad)

@@ -2,7 +2,8 @@
 import json
 from pathlib import Path
 import numpy as np
-from pinojax import problems, replay
+from pinojax import problems
+from pinojax.engine import replay
 from pinojax.config import RunConfig, SimConfig
 sim = SimConfig()
 body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from pinojax.io import mjcf
+from pinojax.engine import mjcf
 from pinojax.viz import render
 
 best = sys.argv[1]

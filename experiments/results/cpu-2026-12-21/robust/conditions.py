@@ -3,7 +3,7 @@ time and direction, and the range of each episode's link-mass factors."""
 import dataclasses, sys
 import jax, numpy as np
 from pinojax.problems import coevolution
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 for seed, push, k in ((0, 0.06, 3), (1, 0.15, 4)):
     sim = SimConfig(episode_s=8.0, push_max_m_s=push, mass_scale_max=0.1, episodes_per_genome=k, conditions_seed=seed)
     c = coevolution.problem_for(sim).sample_conditions(jax.random.key(0), 1)

@@ -2,7 +2,7 @@
 
 The controller and the PD law are the same JAX functions the rollout uses, run on the CPU one
 control step at a time; the physics is `mujoco.mj_step` on a model compiled from the robot's
-MJCF. The episode's rules are the rollout's own (`pinojax.episode`), run in NumPy float64, so
+MJCF. The episode's rules are the rollout's own (`pinojax.engine.episode`), run in NumPy float64, so
 a walker evolved in MJX can be checked to walk in the C engine too.
 """
 
@@ -14,12 +14,12 @@ import jax
 import mujoco
 import numpy as np
 
-from pinojax import episode, floor, gait
+from pinojax.engine import episode, floor, gait
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.rollout import slope_gravity, trunk_pitch_roll, with_options
-from pinojax.sim_config import SimConfig
+from pinojax.engine.rollout import slope_gravity, trunk_pitch_roll, with_options
+from pinojax.engine.sim_config import SimConfig
 
 
 def initial_state_native(mj_model: mujoco.MjModel, layout: Layout, joint_angles_rad,
@@ -69,7 +69,7 @@ def native_trajectory(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
 
 
 # --------------------------------------------------------------------------------------------
-# The episode's rules (`pinojax.episode`) on the C engine's state, in NumPy float64
+# The episode's rules (`pinojax.engine.episode`) on the C engine's state, in NumPy float64
 # --------------------------------------------------------------------------------------------
 
 
@@ -127,7 +127,7 @@ def scale_masses(model: mujoco.MjModel, factor) -> None:
     """Scale each body's mass and inertia by `factor` (nbody,) in place, and derive again what
     MuJoCo's compiler derives from them: `mj_setConst` (subtree masses, inverse weights) and
     the mean inertia, trace(M(qpos0)) / nv, which `mj_setConst` leaves as compiled
-    (`pinojax.morphology.derived_constants` is the same rule in MJX)."""
+    (`pinojax.engine.morphology.derived_constants` is the same rule in MJX)."""
     factor = np.asarray(factor, np.float64)
     model.body_mass[:] *= factor
     model.body_inertia[:] *= factor[:, None]
@@ -148,7 +148,7 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
                    until_stopped: bool = False, push=None, slope_rad: float = 0.0,
                    friction_scale: float = 1.0, mass_scale=None, floor_elevation=None):
     """`native_trajectory` plus the episode's tally: (record of (T, ...) arrays,
-    `pinojax.episode.Tally` whose `metrics` are the episode's).
+    `pinojax.engine.episode.Tally` whose `metrics` are the episode's).
 
     The record holds what `native_trajectory` records and, like `rollout.trajectory`, `alive`
     (T,) and the root body's centre of mass `com_m` (T, 3). The robot is simulated for all
@@ -160,8 +160,8 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     a floor descending along +x by that angle would (`rollout.slope_gravity`),
     `friction_scale` scales every geom's sliding friction, and `mass_scale` (nbody,) each
     body's mass and inertia (then `mj_setConst` derives the model's constants again, as
-    `pinojax.morphology.derived_constants` does in MJX), and `floor_elevation` (nrow * ncol,)
-    sets the rough floor's elevation data (a model with `pinojax.floor`'s heightfield), as the
+    `pinojax.engine.morphology.derived_constants` does in MJX), and `floor_elevation` (nrow * ncol,)
+    sets the rough floor's elevation data (a model with `pinojax.engine.floor`'s heightfield), as the
     evolution's conditions do.
     """
     model = with_options(mj_model, sim)  # a copy: the caller's model is left as it was

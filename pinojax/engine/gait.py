@@ -22,7 +22,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from pinojax.sim_config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 
 
 @jax.tree_util.register_dataclass

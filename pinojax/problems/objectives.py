@@ -11,9 +11,9 @@ from typing import Callable
 import jax
 import jax.numpy as jnp
 
-from pinojax import gait
-from pinojax.rollout import EpisodeMetrics
-from pinojax.sim_config import SimConfig
+from pinojax.engine import gait
+from pinojax.engine.rollout import EpisodeMetrics
+from pinojax.engine.sim_config import SimConfig
 
 _STABILITY_FLOOR_RAD = 1e-3  # guards eq. 13 against a robot whose upper body never turns
 
@@ -35,7 +35,7 @@ def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
         min(forward_upright, pace x episode) x (time upright / episode)^2
 
     forward_upright is the forward (+x) displacement of the centre of mass until the last
-    instant the robot was upright (`pinojax.gait.is_upright`); pace is `sim.walk_pace_m_s`.
+    instant the robot was upright (`pinojax.engine.gait.is_upright`); pace is `sim.walk_pace_m_s`.
     Why not eq. 10 itself: a robot that falls scores the distance its centre of mass travels
     while falling, about its own height (a median 0.55 m for a held posture), which no 5-s walk
     of this robot beats. Here a fall adds nothing; the square makes a robot that falls halfway
@@ -55,7 +55,7 @@ WALK_ON_RATE = 0.5
 
 def walk_on(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     """`walk` that goes on paying once robots walk [m]: its capped credit, plus half of each
-    metre beyond the pace for an episode that is a walk (`pinojax.gait.walks`: the whole
+    metre beyond the pace for an episode that is a walk (`pinojax.engine.gait.walks`: the whole
     episode upright, alternating steps, no fall or stall).
 
         walk + 0.5 x max(0, forward_upright - pace x episode) x [walks]
@@ -105,7 +105,7 @@ def time_walked_s(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
         min(time upright, forward_upright / pace, steps x step credit),
 
     so a robot earns a second for each `sim.walk_pace_m_s` x 1 s its centre of mass moved
-    forward while upright, and for each of its alternating steps (`pinojax.gait`) at most
+    forward while upright, and for each of its alternating steps (`pinojax.engine.gait`) at most
     `sim.walk_step_credit_s`. Standing still earns 0, walking back 0, sliding forward without
     lifting a foot 0."""
     progress = jnp.maximum(m.forward_upright_m, 0.0) / sim.walk_pace_m_s

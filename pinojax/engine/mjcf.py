@@ -15,7 +15,7 @@ from pathlib import Path
 
 import mujoco
 
-from pinojax.sim_config import ADDED_LATER, MJCF_INTEGRATORS, SimConfig
+from pinojax.engine.sim_config import ADDED_LATER, MJCF_INTEGRATORS, SimConfig
 
 PREFIX = "pinojax/sim/"
 

@@ -2,8 +2,8 @@
 
 A robot's episode ends when it falls, stalls or diverges; until then every control step adds
 to its metrics (`EpisodeMetrics`). This module holds those rules over plain arrays, with `xp`
-the array namespace: `jax.numpy` in the MJX rollout (`pinojax.rollout`, batched and compiled),
-`numpy` in the C engine's replay (`pinojax.replay`, one robot in float64). Each engine reads
+the array namespace: `jax.numpy` in the MJX rollout (`pinojax.engine.rollout`, batched and compiled),
+`numpy` in the C engine's replay (`pinojax.engine.replay`, one robot in float64). Each engine reads
 the few quantities the rules need from its own state (`StepReading`) and hands them to
 `account`, so the two engines cannot drift apart.
 """
@@ -15,8 +15,8 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from pinojax import floor, gait
-from pinojax.sim_config import SimConfig
+from pinojax.engine import floor, gait
+from pinojax.engine.sim_config import SimConfig
 
 
 @jax.tree_util.register_dataclass
@@ -34,9 +34,9 @@ class EpisodeMetrics:
     tilt_max_deg: jax.Array         # largest tilt of the upper body from vertical [deg]
     time_alive_s: jax.Array         # time until the robot stopped (or the episode length) [s]
     com_upright_m: jax.Array        # (3,) centre of mass at the last instant it was upright
-    time_upright_s: jax.Array       # that instant [s] (see `pinojax.gait.is_upright`)
+    time_upright_s: jax.Array       # that instant [s] (see `pinojax.engine.gait.is_upright`)
     com_height_min_m: jax.Array     # lowest height of the centre of mass while alive [m]
-    steps: jax.Array                # int32: alternating steps (`pinojax.gait.count_steps`)
+    steps: jax.Array                # int32: alternating steps (`pinojax.engine.gait.count_steps`)
     fell: jax.Array                 # bool: a part other than the feet touched the floor
     stalled: jax.Array              # bool: stayed in place for the stall time
     diverged: jax.Array             # bool: NaN/Inf or exploding state, quarantined
@@ -102,7 +102,7 @@ def lowest_fall_points(xp, capsule_z_m, axis_z, half_length_m, radius_m, floor_m
 
 def floor_under_capsules(xp, grid, elevation, centre_m, axis, half_length_m):
     """Height of the floor [m] under the lower end of each capsule's segment (its centre
-    (F, 3) moved half its length along its axis (F, 3), downwards): `pinojax.floor.height`
+    (F, 3) moved half its length along its axis (F, 3), downwards): `pinojax.engine.floor.height`
     there on a rough floor (`grid`, `elevation`), 0 on the plane (`grid` None)."""
     if grid is None:
         return 0.0

@@ -4,7 +4,7 @@ The settings of the MJX robot tasks (the co-evolved biped, PINO): the integrator
 how long an episode lasts and when it ends (a fall, a stall, a divergence), what counts as a
 step and as a walk, and the conditions of evolution (pushes, floor friction, slopes, link masses, a rough floor). A run
 holds them as `RunConfig.sim` (config.json's "sim"), the command line is generated from their
-field docstrings, and an exported robot.xml records them (`pinojax.io.mjcf`). A task that
+field docstrings, and an exported robot.xml records them (`pinojax.engine.mjcf`). A task that
 simulates nothing (the test functions) has no `sim`. A new setting is one field here.
 """
 
@@ -66,7 +66,7 @@ class SimConfig:
     """A foot whose lowest point is this close to the floor has touched down [m]."""
     walk_min_steps: int = 4
     """Alternating steps an episode needs to count as a walk (with the other conditions of
-    `pinojax.gait`)."""
+    `pinojax.engine.gait`)."""
     walk_min_speed_m_s: float = 0.02
     """Mean forward speed of the centre of mass an episode needs to count as a walk [m/s]."""
     push_max_m_s: float = 0.04
@@ -94,7 +94,7 @@ class SimConfig:
     own uniform random factor in [1 - this, 1 + this] (0.1: +-10 %), with the constants MuJoCo
     derives from them recomputed, as a robot built that way would be. 0: the robot's own."""
     rough_max_m: float = 0.0
-    """During evolution every episode is on a rough floor (`pinojax.floor`): a heightfield of
+    """During evolution every episode is on a rough floor (`pinojax.engine.floor`): a heightfield of
     vertices 5 cm apart whose heights are independent and uniform between 0 and the episode's
     roughness, itself uniform between 0 and this [m], flat where the robot starts. 0: the
     plane. Recorded and replayed episodes are on the flat floor (its elevation 0)."""

@@ -20,7 +20,7 @@ from typing import Callable
 import jax
 import jax.numpy as jnp
 import mujoco
-from pinojax._mjx import mjx
+from pinojax.engine._mjx import mjx
 
 #: Model fields that may differ between genomes (edited by the robot or derived here).
 EDITED_FIELDS = (

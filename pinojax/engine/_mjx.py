@@ -6,14 +6,14 @@ MJX's JAX backend). Those two notices are dropped; anything else the import prin
 stderr, so that a command's standard output holds only what the command says.
 
 Importing it also splits MJX's batched CPU factorizations below jaxlib's thread-pool fan-out
-(`pinojax._cpu_linalg`), without which large batches hang on the CPU.
+(`pinojax.engine._cpu_linalg`), without which large batches hang on the CPU.
 """
 
 import contextlib
 import io
 import sys
 
-from pinojax import _cpu_linalg
+from pinojax.engine import _cpu_linalg
 
 _printed = io.StringIO()
 with contextlib.redirect_stdout(_printed):

@@ -9,7 +9,7 @@ A robot that has stopped keeps its metrics from the moment it stopped ("alive ma
 whose state turns non-finite or explodes is flagged `diverged`, keeps its last finite metrics,
 and is scored worst by the objectives: quarantined, never a crash.
 
-Besides the paper's accumulators the metrics hold the gait (`pinojax.gait`: alternating steps,
+Besides the paper's accumulators the metrics hold the gait (`pinojax.engine.gait`: alternating steps,
 the last upright instant, the lowest centre of mass). An optional `Push` per robot changes its
 horizontal velocity once, at a given time, as evolution's test of robustness.
 """
@@ -23,14 +23,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import mujoco
-from pinojax._mjx import mjx  # before any mujoco.mjx module: it hides MJX's Warp notices
+from pinojax.engine._mjx import mjx  # before any mujoco.mjx module: it hides MJX's Warp notices
 from mujoco.mjx._src import support as mjx_support
 
-from pinojax import episode, floor
-from pinojax.sim_config import SimConfig
+from pinojax.engine import episode, floor
+from pinojax.engine.sim_config import SimConfig
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
-from pinojax.episode import EpisodeMetrics  # re-exported: rollout.EpisodeMetrics
+from pinojax.engine.episode import EpisodeMetrics  # re-exported: rollout.EpisodeMetrics
 from pinojax.robots import Layout
 
 _MJX_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -219,7 +219,7 @@ class _Carry:
 
 def read_step(model: mjx.Model, data: mjx.Data, layout: Layout, torque_integral, energy,
               power_max) -> episode.StepReading:
-    """What the episode's rules (`pinojax.episode.account`) read of `data` after a control
+    """What the episode's rules (`pinojax.engine.episode.account`) read of `data` after a control
     step whose effort was `torque_integral` [N*m*s], `energy` [J] and `power_max` [W]."""
     geoms = layout.fall_geoms
     axis, half_length = data.geom_xmat[geoms, :, 2], model.geom_size[geoms, 1]
