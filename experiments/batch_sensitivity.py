@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     from pinojax.config import RunConfig
     from pinojax.problems import coevolution
 
-    problem = coevolution.make(RunConfig(objectives=args.objectives))
+    problem = coevolution.make(RunConfig(problem="coevolution", objectives=args.objectives))
     genes = np.array([json.loads(Path(p).read_text())["genes"] for p in args.genomes])
     rng = np.random.default_rng(args.seed)
     filler = rng.uniform(size=(max(args.batch_sizes), genes.shape[1]))

@@ -28,6 +28,7 @@ import os
 import re
 import sys
 import tempfile
+from pinojax.problems.coevolution import presets as coevolution_presets
 
 
 def main(argv=None) -> int:
@@ -59,10 +60,10 @@ def _measure(parser, args, log) -> int:
         jax.config.update("jax_enable_compilation_cache", False)
     from pinojax.io.results import versions
 
-    if args.preset not in runner.PRESETS:
-        parser.error(f"unknown preset {args.preset!r}; one of {', '.join(runner.PRESETS)}")
+    if args.preset not in coevolution_presets.PRESETS:
+        parser.error(f"unknown preset {args.preset!r}; one of {', '.join(coevolution_presets.PRESETS)}")
     try:
-        config = runner.PRESETS[args.preset]
+        config = coevolution_presets.PRESETS[args.preset]
         config = dataclasses.replace(config, seeds=args.seeds, ga=dataclasses.replace(
             config.ga, population_size=args.pop))
     except ValueError as error:

@@ -47,6 +47,7 @@ from pinojax.engine.sim_config import SimConfig
 from pinojax.io import results
 from pinojax.io.checkpoint import CHECKPOINTS_FOLDER, Checkpointer
 from pinojax.problems import coevolution
+from pinojax import problems
 
 TOLERANCE = 0.05  # relative distance error a fast setting may make
 DEFAULT_CANDIDATES = ("integrator=euler,timestep_s=0.001,solver_iterations=1,"
@@ -183,7 +184,7 @@ def main(argv=None) -> dict:
     args = cli.parse_or_exit(Fidelity, argv, prog="fidelity.py")
     run_dir = Path(args.run)
     try:
-        config = runner.load_config(run_dir)
+        config = problems.load_config(run_dir)
         base = config.sim if args.episode_s is None else dataclasses.replace(
             config.sim, episode_s=args.episode_s)
         candidates = [parse_candidate(c, base) for c in args.candidates]

@@ -26,6 +26,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pinojax import problems
 
 ALGORITHMS = ("ga", "es", "pgpe", "snes", "cma_es")
 
@@ -56,7 +57,7 @@ def summarize(folder: Path) -> list[dict]:
     """Per seed of one run: the first walker and the farthest walker, against the budget."""
     from pinojax.config import RunConfig
 
-    config = RunConfig.load(folder)
+    config = problems.load_config(folder)
     rows = _history(folder)
     out = []
     for seed in sorted({int(r.get("seed", 0) or 0) for r in rows}):
@@ -143,7 +144,7 @@ def functions(out: Path, algorithms, pop: int = 32, generations: int = 100,
 
     table = {}
     for make in (f.sphere, f.rastrigin):
-        problem = make(RunConfig(objectives=("f",)))
+        problem = make(RunConfig(problem="sphere", objectives=("f",)))
         genes = jax.random.uniform(jax.random.key(0), (pop * generations, problem.genome.size))
         row = {"random_search": float(np.min(np.asarray(problem.value(genes))))}
         for name in algorithms:

@@ -96,7 +96,7 @@ def compare(run_dir: Path, starts: int, push_m_s: float, seed: int = 0, log=prin
     from pinojax.io import results
     from pinojax.problems import pino_controller as pc
 
-    config = RunConfig.load(run_dir)
+    config = problems.load_config(run_dir)
     if config.problem not in PROBLEMS:
         raise UsageError(f"{run_dir} is a run of {config.problem!r}, not of experiment A "
                          f"({', '.join(PROBLEMS)})")
@@ -287,7 +287,7 @@ def export(run_dir: Path, out: Path, log=print) -> list[dict]:
     from pinojax.io import results
 
     _check_experiment_a(run_dir)
-    problem = problems.make(RunConfig.load(run_dir))
+    problem = problems.make(problems.load_config(run_dir))
     folders = sorted(run_dir.glob("seeds/seed-*")) or [run_dir / "best"]
     rows = []
     for folder in folders:
@@ -349,7 +349,7 @@ def _check_experiment_a(run_dir: Path) -> None:
     """A one-line UsageError unless `run_dir` is a run folder of experiment A."""
     from pinojax.config import RunConfig
 
-    config = RunConfig.load(run_dir)
+    config = problems.load_config(run_dir)
     if config.problem not in PROBLEMS:
         raise UsageError(f"{run_dir} is a run of {config.problem!r}, not of experiment A; "
                          "resume it with experiments/coevolve.py")

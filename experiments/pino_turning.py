@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     parser.add_argument("--perturbation-seed", type=int, default=1)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
-    config = RunConfig.load(args.run)
+    config = problems.load_config(args.run)
     problem = problems.make(config)
     pop_file = args.run / "population.json"
     population = (np.asarray(json.loads(pop_file.read_text())["genes"]) if pop_file.is_file()

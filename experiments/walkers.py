@@ -94,7 +94,7 @@ def rechosen(run_dir: Path, episode_s: float, count: int) -> dict[int, dict]:
     from pinojax.config import RunConfig
     from pinojax.io.checkpoint import Checkpointer
 
-    config = RunConfig.load(run_dir)
+    config = problems.load_config(run_dir)
     problem = problems.make(config)
     with Checkpointer(run_dir, config.fingerprint(problem.fingerprint())) as checkpointer:
         _, state = checkpointer.restore(runner.initial_state(config, problem))

@@ -20,7 +20,7 @@ from typing import Annotated, Literal, NoReturn, Optional
 
 import tyro
 
-from pinojax.config import PRESETS, RunConfig
+from pinojax.config import RunConfig
 
 #: How every command line here is generated from the config dataclasses: nested fields keep
 #: their own names (--timestep-s, not --sim.timestep-s), a bool default False is one flag.
@@ -40,14 +40,15 @@ def _fields_of_run(config: RunConfig) -> dict:
 
 @dataclasses.dataclass(frozen=True)
 class Coevolve:
-    """Evolve a problem's genomes: by default co-evolve the body and the neural-oscillator
-    controller of the paper's biped (experiment B). Every field of the run's configuration is a
-    flag; --preset picks the config they change."""
+    """Evolve a problem's genomes (by default the paper's co-evolution of a body and its
+    controller, experiment B). Every field of the run's configuration, and of the problem's
+    own settings, is a flag; --preset picks the config they change."""
 
-    config: Annotated[RunConfig, tyro.conf.arg(name="")] = RunConfig()
-    preset: Literal[tuple(PRESETS)] = "default"  # type: ignore[valid-type]
-    """Named config to start from: paper (table 2, RK4 at 0.2 ms), default (table 2 GA, Euler
-    at 1 ms) or quick (a few minutes on a laptop CPU)."""
+    config: Annotated[RunConfig, tyro.conf.arg(name="")]
+    preset: str = "default"
+    """Named config of the problem to start from (its presets; the co-evolution's: paper,
+    table 2 with RK4 at 0.2 ms; default, table 2's GA with Euler at 1 ms; quick, a few minutes
+    on a laptop CPU)."""
     islands: Optional[int] = None
     """K islands of --pop genomes in one program: the same as --seeds K with a migration every
     --migrate-every generations (10 unless given; see there)."""
@@ -60,7 +61,7 @@ class Coevolve:
     no_progress: bool = False
     """No progress bar."""
     no_render: bool = False
-    """Skip what the problem shows at the end (the biped's video, filmstrip and joint plot)."""
+    """Skip what the problem shows at the end (a robot task's video and figures)."""
     no_compile_cache: bool = False
     """Do not keep compiled programs in ~/.cache/pinojax/xla (or $JAX_COMPILATION_CACHE_DIR)."""
     distributed: bool = False
@@ -178,6 +179,30 @@ def init_distributed(coordinator: str | None = None, num_processes: int | None =
         raise ValueError(f"cannot join the multi-process run: {message[:300]}") from None
 
 
+def command_type(presets: dict):
+    """`Coevolve` for a problem of these `presets`: its config's `sim` field typed as the
+    problem's settings dataclass (flags of its fields) or, for a problem without one, hidden;
+    --preset one of the preset names."""
+    task = presets["default"].sim
+    if task is None:
+        sim = tyro.conf.Suppress[Optional[object]]
+    else:
+        sim = Annotated[Optional[type(task)], tyro.conf.AvoidSubcommands,
+                        tyro.conf.arg(help=f"The problem's settings ({type(task).__name__}).")]
+    run = dataclasses.make_dataclass("RunConfig", [("sim", sim, dataclasses.field(default=None))],
+                                     bases=(RunConfig,), frozen=True)
+    run.__doc__ = RunConfig.__doc__
+    return dataclasses.make_dataclass(
+        "Coevolve", [("config", Annotated[run, tyro.conf.arg(name="")]),
+                     ("preset", Literal[tuple(presets)], dataclasses.field(default="default"))],
+        bases=(Coevolve,), frozen=True)
+
+
+def _as(cls, config):
+    """`config` (a RunConfig or one of `command_type`'s) as an instance of `cls`."""
+    return cls(**{f.name: getattr(config, f.name) for f in dataclasses.fields(RunConfig)})
+
+
 def parse_coevolve(argv) -> Coevolve:
     """The coevolve command line: --preset NAME picks the config (of the problem --problem
     names, `pinojax.problems.presets`), the other flags change it."""
@@ -185,11 +210,19 @@ def parse_coevolve(argv) -> Coevolve:
 
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--preset", default="default")
-    pre.add_argument("--problem", default=RunConfig().problem)
+    pre.add_argument("--problem", default=problems.DEFAULT)
     known, _ = pre.parse_known_args(argv)
-    named = problems.presets(known.problem) or PRESETS
-    default = Coevolve(config=named.get(known.preset, named["default"]))
-    return parse(Coevolve, argv, default=default, prog="coevolve")
+    try:
+        named = problems.presets(known.problem)
+    except (ImportError, AttributeError) as error:
+        raise UsageError(f"cannot load the problem {known.problem!r}: {error}") from None
+    cls = command_type(named)
+    run = dataclasses.fields(cls)[0].type.__origin__  # the config's class, from Annotated
+    preset = known.preset if known.preset in named else "default"
+    default = cls(config=_as(run, named[preset]), preset=preset)
+    args = parse(cls, argv, default=default, prog="coevolve")
+    fields = {f.name: getattr(args, f.name) for f in dataclasses.fields(Coevolve)}
+    return Coevolve(**{**fields, "config": _as(RunConfig, args.config)})
 
 
 #: What --resume lets a command line change: how far the run goes and where it runs.
@@ -214,13 +247,10 @@ def _resumed_config(args: Coevolve, argv=()) -> RunConfig:
     300); given settings other than `RESUMABLE` must equal the run's own."""
     from pinojax import problems
 
-    saved = RunConfig.load(args.resume, problem=args.config.problem)
+    saved = problems.load_config(args.resume, problem=args.config.problem)
     flags = _flags_given(argv)
-    # The defaults of the problem on the command line (its own presets, where it has them)
-    try:
-        default = _fields_of_run((problems.presets(args.config.problem) or PRESETS)["default"])
-    except (ValueError, ImportError, AttributeError, KeyError):
-        default = _fields_of_run(PRESETS["default"])
+    # The defaults of the problem on the command line (its presets)
+    default = _fields_of_run(problems.presets(args.config.problem)["default"])
     given = {name: value for name, value in _fields_of_run(args.config).items()
              if value != default[name] or (name in RESUMABLE and _flag(name) in flags)}
     own = _fields_of_run(saved)
@@ -276,7 +306,7 @@ def coevolve_main(argv=None) -> int:
             init_distributed(*cluster)
         if not args.no_compile_cache:
             enable_compile_cache()  # before anything is compiled
-        from pinojax import runner
+        from pinojax import problems, runner
 
         if args.resume is not None:
             if args.islands is not None:
@@ -290,7 +320,8 @@ def coevolve_main(argv=None) -> int:
                 raise UsageError("islands (--migrate-every) need two or more populations: "
                                  "give --islands K or --seeds K")
             out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
-        folder = runner.run(config, out, resume=args.resume is not None,
+        folder = runner.run(config, out, problem=problems.make(config),
+                            resume=args.resume is not None,
                             progress=not args.no_progress, render=not args.no_render)
     except (UsageError, ValueError, OSError) as error:
         fail(prog, str(error))
@@ -352,22 +383,24 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = _Parser(prog="pinojax", description="pinojax tools")
     sub = parser.add_subparsers(dest="command", required=True)
-    show = sub.add_parser("show", help="what the run's problem shows of it (for the biped: "
-                          "video, filmstrip, joint plot and native replay)")
+    show = sub.add_parser("show", help="what the run's problem shows of it (a robot task: its "
+                          "video, figures and C-engine replay)")
     show.add_argument("run_dir", type=Path)
     show.add_argument("--no-video", action="store_true")
     show.add_argument("--problem", default=None, help="the plug-in problem (module:function) "
                       "the run names, to let show load it: a run folder never loads code itself")
     sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
-    from pinojax import refine
-
-    refine.add_command(sub)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
+    if argv[:1] == ["refine"]:  # imported only for its command: it compiles a robot's episode
+        from pinojax import refine
+
+        refine.add_command(sub)
+        return refine.command(parser.parse_args(argv), parser)
+    sub.add_parser("refine", help="refine a run's best genome by gradient ascent through its "
+                   "episode (refine --help)", add_help=False)
     args = parser.parse_args(argv)
-    if args.command == "refine":
-        return refine.command(args, parser)
     from pinojax import problems
     from pinojax.io import results
     from pinojax.io.lock import RunFolderLock
@@ -375,7 +408,7 @@ def main(argv=None) -> int:
     try:
         if not args.run_dir.is_dir():
             raise ValueError(f"{args.run_dir} is not a pinojax run folder (no such folder)")
-        config = RunConfig.load(args.run_dir, problem=args.problem)
+        config = problems.load_config(args.run_dir, problem=args.problem)
         with RunFolderLock(args.run_dir):  # show writes videos and replays beside best/
             results.check_results(args.run_dir)
             problems.make(config).show(args.run_dir, video=not args.no_video, log=print)

@@ -2,10 +2,10 @@
 
 `GAConfig` (the genetic algorithm) and `RunConfig` (a whole run: problem, objectives, seeds,
 checkpoints, and the task's own settings) are what config.json holds and what the command lines
-are generated from (`pinojax.cli`, by tyro, which reads the field docstrings). The settings of
-a robot task's episodes are its own (`pinojax.engine.sim_config.SimConfig`, `RunConfig.sim`); a task
-that simulates nothing has none, and its command line no simulation flags. A new setting is
-one field here or there.
+are generated from (`pinojax.cli`, by tyro, which reads the field docstrings). A task's own
+settings are its own dataclass, registered with its presets beside its factory
+(`pinojax.problems.register`) and held in `RunConfig.sim`; a task that simulates nothing has
+none, and its command line no flags of them. A new setting is one field here or there.
 
 `GAConfig` is also the GA's parameter object: it is a pytree whose rates are traced data (so a
 batch of configs vmaps as a sweep) and whose sizes and scheme names are static.
@@ -16,15 +16,12 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any
 
 import jax
 import tyro
 
 from pinojax._fields import aliases, check_ranges
-# The simulation's names, for the code that imported them from here
-from pinojax.engine.sim_config import (ADDED_LATER, INTEGRATORS, MAX_CONTROL_STEPS,  # noqa: F401
-                                MJCF_INTEGRATORS, SIM_PRESETS, SIM_RANGES, SimConfig)
 
 #: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
 #: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES).
@@ -110,21 +107,20 @@ class GAConfig:
 class RunConfig:
     """Everything that defines a run; saved as config.json in the run folder."""
 
-    problem: str = "coevolution"
-    """What is evolved (`pinojax.problems`): coevolution (the paper's biped, body and
-    controller together), or module:function of a problem factory of your own."""
-    objectives: Annotated[tuple[str, ...], aliases("--objective")] = ("walk",)
-    """Fitness, one or more of the problem's objectives, the first one ranks the best genome.
-    Co-evolution: walk (eq. 10 while upright, the default), distance or movability (eq. 10/11),
-    forward, efficiency (eq. 12), stability (eq. 13) or pino (eq. 2). Several: "a,b" or
-    "a b" (for --algorithm vega or nsga2)."""
+    problem: str
+    """What is evolved (`pinojax.problems`): a registered task, or module:function of a
+    problem factory of your own."""
+    objectives: Annotated[tuple[str, ...], aliases("--objective")]
+    """Fitness, one or more of the problem's objectives, the first one ranks the best genome
+    (the task's presets name its default). Several: "a,b" or "a b" (for --algorithm vega or
+    nsga2)."""
     generations: int = 300
     """Generations to run (with --resume: the total to reach)."""
     ga: GAConfig = GAConfig()
-    sim: Annotated[Optional[SimConfig], tyro.conf.AvoidSubcommands] = SimConfig()
-    """How the task simulates its episodes (`pinojax.engine.sim_config`): the robot tasks' settings;
-    None for a task that simulates nothing (its presets say so, and its command line has no
-    simulation flags)."""
+    sim: tyro.conf.Suppress[Any] = None
+    """The task's own settings (a robot task's: how it simulates its episodes), an instance of
+    the dataclass the task registers (`pinojax.problems.config_type`); None for a task that
+    has none. The command line makes its flags from the task's dataclass."""
     seed: int = 0
     """Random seed of the run (of its first seed, with --seeds)."""
     seeds: int = 1
@@ -134,7 +130,7 @@ class RunConfig:
     devices: int = 1
     """Shard the population over this many JAX devices (the results do not depend on it)."""
     preset: tyro.conf.Suppress[str] = "default"
-    """The named config this one started from (`PRESETS`); set by --preset."""
+    """The named config this one started from (the task's presets); set by --preset."""
     initial_population: str | None = None
     """A population.json (as runs write it) whose genomes form the first generation, repeated
     or cut to the population size; None: uniformly random genomes. Genes of shape
@@ -142,8 +138,8 @@ class RunConfig:
     best_candidates: int = 8
     """Genomes replayed at the end of a run to choose best/: the evolution's best and the next
     best of each seed's best and of the final populations (scored in one more batched
-    evaluation). Each is simulated unpushed as best/ records it (alone in MJX) and, for the
-    biped, in the C engine; best/ is the one whose worse replay scores highest. In float32 a
+    evaluation). Each is replayed as best/ records it (the task's replays, `replays`);
+    best/ is the one whose worse replay scores highest. In float32 a
     genome's score moves with its batch, so the evolution's best may not walk alone.
     1: best/ is the evolution's best."""
 
@@ -167,7 +163,9 @@ class RunConfig:
         return dataclasses.asdict(self)
 
     @staticmethod
-    def from_dict(d: dict) -> "RunConfig":
+    def from_dict(d: dict, task_config: type | None = None) -> "RunConfig":
+        """The RunConfig of a config.json's `config`; its `sim` an instance of `task_config`
+        (the task's settings dataclass, its fields of later versions defaulted), or None."""
         d = dict(d)
         ga, sim = dict(d.pop("ga")), d.pop("sim", None)
         # Folders written before the settings were regrouped: one objective, generations in ga
@@ -176,33 +174,26 @@ class RunConfig:
         if "generations" in ga:
             d.setdefault("generations", ga.pop("generations"))
         d.pop("robot", None)  # named by folders of the first version: the problem's robot
-        known = {f.name for f in dataclasses.fields(SimConfig)}
-        if sim is not None:
-            sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
+        if sim is not None and task_config is not None:
+            known = {f.name for f in dataclasses.fields(task_config)}
+            sim = task_config(**{k: v for k, v in sim.items() if k in known})
+        else:
+            sim = None
         return RunConfig(ga=GAConfig(**ga), sim=sim, **d)
 
     @staticmethod
-    def load(run_dir, *, problem: str | None = None) -> "RunConfig":
-        """The RunConfig saved in a run folder's config.json; ValueError (one line) if none.
-
-        A run folder is data: a config.json naming a problem that is not registered (a
-        "module:function" plug-in, which making the problem would import and call) is refused
-        unless the caller names the same plug-in as `problem` (the command line's `--problem`).
-        """
-        from pinojax import problems
-
+    def read(run_dir) -> dict:
+        """The `config` dict of a run folder's config.json; ConfigError (one line) if none."""
         path = Path(run_dir) / "config.json"
         if not path.is_file():
             raise ConfigError(f"{run_dir} is not a pinojax run folder (no config.json)")
         try:
-            config = RunConfig.from_dict(json.loads(path.read_text())["config"])
+            saved = json.loads(path.read_text())["config"]
+            if not isinstance(saved, dict) or not isinstance(saved.get("problem"), str):
+                raise TypeError("no problem named")
         except (ValueError, KeyError, TypeError) as error:
             raise ConfigError(f"{path} is not a readable pinojax config ({error})") from None
-        if config.problem not in problems.names() and config.problem != problem:
-            raise ConfigError(f"{path} names the plug-in problem {config.problem!r}, code from "
-                              "outside pinojax, and a run folder never loads code by itself: "
-                              f"give --problem {config.problem} to load it")
-        return config
+        return saved
 
     def fingerprint(self, problem_fingerprint) -> dict:
         """What a checkpoint must share with this config to be resumed by it; the problem's
@@ -224,16 +215,3 @@ class RunConfig:
 
 class ConfigError(ValueError):
     """A run folder's config.json is missing or unreadable."""
-
-
-PRESETS = {
-    # Table 2 of the paper and its simulation setting (RK4, 0.2 ms, 5 s).
-    "paper": RunConfig(sim=SIM_PRESETS["paper"], preset="paper"),
-    # Paper GA with the default simulation (Euler, 1 ms, 5 s).
-    "default": RunConfig(preset="default"),
-    # A few minutes on a 2-core laptop: a small population, the default simulation (a walk
-    # needs the whole 5 s episode).
-    "quick": RunConfig(ga=GAConfig(population_size=32), generations=15, checkpoint_every=5,
-                       preset="quick"),
-}
-"""Named configs: `--preset NAME` starts from one, flags then change single fields."""

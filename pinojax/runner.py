@@ -3,9 +3,9 @@
 The loop is thin and knows no task: one jitted generation step (`pinojax.evolve`) per call,
 then progress, a history row, and every few generations an orbax checkpoint. Ctrl-C or SIGTERM
 saves a checkpoint of the last finished generation and stops; `--resume` continues exactly from
-it. What is evolved and how it is bred are objects: the problem (`pinojax.problems.make(config)`
-unless one is given) and the algorithm (`pinojax.ga.algorithms.get(config.ga.algorithm)` unless
-one is given).
+it. What is evolved and how it is bred are objects: the problem (the caller's, e.g.
+`pinojax.problems.make(config)`) and the algorithm (`pinojax.ga.algorithms.get(
+config.ga.algorithm)` unless one is given).
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ import numpy as np
 from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from pinojax import _faults, evolve, problems, program_cache
+from pinojax import _faults, evolve, program_cache
 from pinojax.ga import algorithms, selection
-from pinojax.config import PRESETS, GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
+from pinojax.config import GAConfig, RunConfig  # noqa: F401 (the runner's vocabulary)
 from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer, CheckpointError
 from pinojax.io.lock import RunFolderBusy, RunFolderLock
@@ -281,13 +281,13 @@ def _compile_step(problem, ga: GAConfig, seeds: int, devices: int, algorithm):
     return compiled, CompileTime(trace_s=t1 - t0, xla_s=time.perf_counter() - t1)
 
 
-def run(config: RunConfig, out_dir, *, problem=None, algorithm=None, resume: bool = False,
+def run(config: RunConfig, out_dir, *, problem, algorithm=None, resume: bool = False,
         progress: bool = True, render: bool = False, log=print, progress_fn=None) -> Path:
     """Run (or resume) the evolution described by `config` in `out_dir`; returns the folder.
 
     `problem` (a `pinojax.problems.Problem`) and `algorithm` (a
-    `pinojax.ga.algorithms.Algorithm`) are what is evolved and how it is bred; by default
-    those `config.problem` and `config.ga.algorithm` name. An algorithm given must bear the
+    `pinojax.ga.algorithms.Algorithm`) are what is evolved and how it is bred; the algorithm
+    by default the one `config.ga.algorithm` names. An algorithm given must bear the
     config's name (config.json records it); a resume of the run is given the same objects.
 
     `log` takes the run's lines; `progress_fn(generation, rows)`, if given, is called after
@@ -307,7 +307,6 @@ def run(config: RunConfig, out_dir, *, problem=None, algorithm=None, resume: boo
     if not primary:
         def log(*args, **kwargs):
             pass
-    problem = problems.make(config) if problem is None else problem
     if algorithm is None:
         algorithm = algorithms.get(config.ga.algorithm)
     elif algorithm.name != config.ga.algorithm:  # config.json records the name
@@ -539,9 +538,3 @@ def _update_bar(bar, rows, wall):
     mean = np.mean([r["fitness/mean"] for r in rows])
     bar.set_postfix_str(f"best {best:.3f} mean {mean:.3f} ({wall:.1f} s/gen)")
     bar.update(1)
-
-
-def load_config(run_dir, *, problem: str | None = None) -> RunConfig:
-    """The RunConfig saved in a run folder; a one-line ValueError if it is not a run, or if it
-    names a plug-in problem other than `problem` (`RunConfig.load`)."""
-    return RunConfig.load(run_dir, problem=problem)

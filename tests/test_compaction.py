@@ -9,6 +9,7 @@ import pytest
 from pinojax.engine import rollout
 from pinojax.config import RunConfig
 from pinojax.engine.sim_config import SimConfig
+from pinojax import problems
 
 
 def test_compaction_sizes_quarter_the_batch_per_stage():
@@ -66,7 +67,7 @@ def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
     assert cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "3",
                               "--compaction", "1", "--no-progress", "--no-compile-cache"]) == 0
     # config.json says what the run does now (it is what the next resume starts from).
-    saved = RunConfig.load(folder, problem="zdt_problem:make")
+    saved = problems.load_config(folder, problem="zdt_problem:make")
     assert (saved.generations, saved.sim.compaction) == (3, 1)
     with pytest.raises(SystemExit):
         cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "4",

@@ -20,7 +20,7 @@ from pinojax.io.checkpoint import Checkpointer
 # Four solver iterations: MJX and the C engine then converge to the same step, so the native
 # replay tests (test_show) can ask for agreement to rounding.
 TINY = RunConfig(
-    ga=GAConfig(population_size=8), generations=4,
+    problem="coevolution", objectives=("walk",), ga=GAConfig(population_size=8), generations=4,
     # No pushes: the fitness of the best genome is then that of its recorded episode (evolution's
     # pushes are not applied to the recording; see SimConfig.push_max_m_s).
     sim=SimConfig(timestep_s=0.002, episode_s=0.3, solver_iterations=4,
@@ -49,7 +49,7 @@ def final_state(folder, config):
 @pytest.fixture(scope="module")
 def full_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("runs") / "full"
-    runner.run(TINY, folder, progress=False, log=lambda *_: None)
+    runner.run(TINY, folder, problem=problems.make(TINY), progress=False, log=lambda *_: None)
     return folder
 
 
@@ -104,7 +104,7 @@ def test_best_is_the_candidate_whose_replays_score_best(full_run, capsys):
     # Unpushed and in float64, a genome scores alone as it did in its batch.
     np.testing.assert_allclose(alone, [float(c["batch_walk"]) for c in candidates], rtol=1e-9)
     # The command line's summary says which candidate best/ is.
-    cli._print_summary(full_run, runner.load_config(full_run))
+    cli._print_summary(full_run, problems.load_config(full_run))
     origin = ("the evolution's best" if chosen["source"] == "best"
               else f"row {chosen['row']} of the final population")
     assert (f"best/ is {origin} of seed 0, chosen among {len(candidates)} candidates"
@@ -112,7 +112,7 @@ def test_best_is_the_candidate_whose_replays_score_best(full_run, capsys):
 
 
 def test_same_seed_same_run(full_run, tmp_path):
-    runner.run(TINY, tmp_path / "again", progress=False, log=lambda *_: None)
+    runner.run(TINY, tmp_path / "again", problem=problems.make(TINY), progress=False, log=lambda *_: None)
     a, b = read_history(full_run), read_history(tmp_path / "again")
     for column in FITNESS_COLUMNS:
         assert [r[column] for r in a] == [r[column] for r in b]
@@ -121,7 +121,7 @@ def test_same_seed_same_run(full_run, tmp_path):
 def test_resume_equals_uninterrupted(full_run, tmp_path, capsys):
     half = dataclasses.replace(TINY, generations=2)
     folder = tmp_path / "split"
-    runner.run(half, folder, progress=False, log=lambda *_: None)
+    runner.run(half, folder, problem=problems.make(half), progress=False, log=lambda *_: None)
     # A setting given again with the run's own value is accepted; another value is refused.
     code, err = run_cli(capsys, "--resume", str(folder), "--pop", "9", "--no-progress")
     assert code == 2 and "--pop cannot be changed when resuming" in err.replace(
@@ -139,7 +139,7 @@ def test_resume_equals_uninterrupted(full_run, tmp_path, capsys):
 
 def test_different_seed_differs(full_run, tmp_path):
     other = dataclasses.replace(TINY, seed=1)
-    runner.run(other, tmp_path / "seed1", progress=False, log=lambda *_: None)
+    runner.run(other, tmp_path / "seed1", problem=problems.make(other), progress=False, log=lambda *_: None)
     assert ([r["fitness/mean"] for r in read_history(full_run)]
             != [r["fitness/mean"] for r in read_history(tmp_path / "seed1")])
 
@@ -218,7 +218,7 @@ def test_fidelity_reads_the_population_of_results_without_checkpoints(full_run, 
     folder.mkdir()
     for name in ("config.json", "population.json"):
         shutil.copy(full_run / name, folder / name)
-    config = runner.load_config(folder)
+    config = problems.load_config(folder)
     generation, genes = fidelity.latest_population(folder, config)
     saved = json.loads((full_run / "population.json").read_text())["genes"]
     assert generation is None and np.array_equal(genes, np.asarray(saved))

@@ -11,6 +11,7 @@ import pytest
 
 from pinojax import cli, evolve
 from pinojax.config import GAConfig, RunConfig
+from pinojax import problems
 from test_algorithms import Noisy
 
 
@@ -113,7 +114,7 @@ def test_a_run_of_islands_resumes_exactly(tmp_path):
     assert cli.coevolve_main([*flags, "--generations", "3", "--out", str(split)]) == 0
     assert cli.coevolve_main(["--resume", str(split), "--problem", "zdt_problem:make",
                               "--generations", "6", "--no-progress", "--no-compile-cache"]) == 0
-    config = RunConfig.load(whole, problem="zdt_problem:make")
+    config = problems.load_config(whole, problem="zdt_problem:make")
     assert config.seeds == 3 and config.ga.migrate_every == 2
     assert _history(whole) != [] and [
         {k: v for k, v in row.items() if k != "wall_s"} for row in _history(whole)

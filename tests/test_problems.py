@@ -118,7 +118,7 @@ def test_three_then_resumed_three_equals_six(zdt_runs, algorithm):
 
 def test_unknown_problems_and_objectives_are_one_line_errors(capsys):
     with pytest.raises(ValueError, match="unknown problem 'nope'; choose one of coevolution"):
-        problems.make(RunConfig(problem="nope"))
+        problems.make(RunConfig(problem="nope", objectives=("walk",)))
     with pytest.raises(SystemExit) as exit_info:
         cli.coevolve_main(["--problem", "nope", "--no-progress", "--describe-genome"])
     err = capsys.readouterr().err.strip()
@@ -144,7 +144,8 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
     from conftest import load_experiment
 
     benchmark, fidelity = load_experiment("benchmark"), load_experiment("fidelity")
-    helps = {"coevolve": _help(cli.parse, cli.Coevolve, "coevolve", capsys),
+    helps = {"coevolve": _help(lambda _, argv, prog: cli.parse_coevolve(argv), None, "coevolve",
+                               capsys),
              "benchmark": _help(cli.parse, benchmark.Benchmark, "benchmark.py", capsys)}
     fields = [f.name for f in dataclasses.fields(SimConfig)]
     for name, text in helps.items():
@@ -164,7 +165,7 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
             value = str((default + high) / 2 if default != high else default / 2)
             if field in ("push_earliest_fraction", "friction_scale_min"):
                 value = "0.5"  # stays below push_latest_fraction, friction_scale_max
-        parsed = cli.parse(cli.Coevolve, [_flag(field), value], prog="coevolve").config.sim
+        parsed = cli.parse_coevolve([_flag(field), value]).config.sim
         assert getattr(parsed, field) != default, field
         # fidelity's candidates name settings by field
         candidate = fidelity.parse_candidate(f"{field}={value}", SimConfig())
@@ -174,9 +175,9 @@ def test_every_simulation_setting_is_a_flag_of_every_command_line(capsys):
 def test_every_simulation_setting_reaches_config_json_and_robot_xml(tmp_path):
     sim = SimConfig(timestep_s=0.002, integrator="rk4", solver_iterations=3,
                     line_search_iterations=7, episode_s=2.5, walk_pace_m_s=0.125)
-    config = RunConfig(sim=sim)
+    config = RunConfig(problem="coevolution", objectives=("walk",), sim=sim)
     saved = json.loads(json.dumps(config.to_dict()))
-    assert RunConfig.from_dict(saved) == config
+    assert RunConfig.from_dict(saved, SimConfig) == config
     assert set(saved["sim"]) == {f.name for f in dataclasses.fields(SimConfig)}
 
     xml = mjcf.with_settings(BIPED10.mjcf(None, BIPED10.spec), sim)
@@ -213,7 +214,7 @@ def test_a_robot_whose_body_changed_has_another_fingerprint():
         BIPED10, spec=dataclasses.replace(BIPED10.spec, torque_limit_nm=5.0))
     assert stronger.name == BIPED10.name
     assert stronger.digest() != BIPED10.digest()
-    problem = problems.make(RunConfig())
+    problem = problems.make(problems.presets("coevolution")["default"])
     assert problem.fingerprint()["robot_mjcf_sha256"] == BIPED10.digest()
 
 
@@ -292,7 +293,7 @@ def test_several_episodes_a_genome_share_their_draws_across_the_generation(probl
     all K (common random numbers); with 1, each genome has a draw of its own, as before."""
     import jax
 
-    preset = (problems.presets(problem_name) or {"default": RunConfig()})["default"]
+    preset = problems.presets(problem_name)["default"]
     sim = dataclasses.replace(preset.sim, push_max_m_s=0.1, episodes_per_genome=3)
     problem = problems.make(dataclasses.replace(preset, sim=sim))
     conditions = problem.sample_conditions(jax.random.key(0), 5)
@@ -317,7 +318,7 @@ def test_the_fitness_of_several_episodes_is_the_mean_of_each_alone():
 
     sim = SimConfig(timestep_s=0.002, episode_s=0.2, push_max_m_s=0.3,
                     push_earliest_fraction=0.1, push_latest_fraction=0.3, episodes_per_genome=2)
-    config = RunConfig(sim=sim, objectives=("distance",))
+    config = RunConfig(problem="coevolution", sim=sim, objectives=("distance",))
     problem = problems.make(config)
     population = jax.random.uniform(jax.random.key(1), (3, problem.genome.size))
     conditions = problem.sample_conditions(jax.random.key(2), 3)  # (3, 2)

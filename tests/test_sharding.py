@@ -140,9 +140,9 @@ def test_two_processes_equal_single_device(tmp_path):
         np.testing.assert_allclose([float(r[column]) for r in rows],
                                    [float(r[column]) for r in expected], rtol=1e-5, atol=1e-6)
 
-    config = runner.load_config(run, problem="zdt_problem:make")
+    config = problems.load_config(run, problem="zdt_problem:make")
     assert config == dataclasses.replace(
-        runner.load_config(reference, problem="zdt_problem:make"), devices=4)
+        problems.load_config(reference, problem="zdt_problem:make"), devices=4)
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     problem = problems.make(config)
 

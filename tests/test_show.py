@@ -42,7 +42,7 @@ pytestmark = pytest.mark.slow
 def shown(tmp_path_factory):
     """A tiny run and what `show` made of it: (folder, show's dict, logged lines)."""
     folder = tmp_path_factory.mktemp("runs") / "show"
-    runner.run(SHOW_RUN, folder, progress=False, log=lambda *_: None)
+    runner.run(SHOW_RUN, folder, problem=problems.make(SHOW_RUN), progress=False, log=lambda *_: None)
     lines = []
     with warnings.catch_warnings():
         # imageio runs ffmpeg as a subprocess (fork + exec, no Python in the child)

@@ -10,11 +10,12 @@ from pinojax import cli
 from pinojax.config import GAConfig, RunConfig
 from pinojax.evolve import make_evolve
 from pinojax.problems.functions import rastrigin, sphere
+from pinojax import problems
 
 pytest.importorskip("evosax")
 
 GENERATIONS, POP, SEEDS = 100, 32, 4
-F = RunConfig(objectives=("f",))
+F = RunConfig(problem="sphere", objectives=("f",))
 
 
 def _best_values(problem, algorithm, generations=GENERATIONS):
@@ -77,7 +78,7 @@ def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
     assert float(rows[-1]["fitness/best"]) > float(rows[0]["fitness/best"])
     assert (whole / "best" / "genome.json").read_text() == (
         split / "best" / "genome.json").read_text()
-    assert RunConfig.load(whole).ga.algorithm == algorithm
+    assert problems.load_config(whole).ga.algorithm == algorithm
 
 
 @pytest.mark.parametrize("flags, message", [

@@ -164,9 +164,10 @@ def test_a_task_without_a_simulation_has_no_simulation_flags(capsys):
         cli.coevolve_main(["--help"])
     assert "--timestep-s" in capsys.readouterr().out  # the co-evolution simulates
     with pytest.raises(ValueError, match="needs simulation settings"):
-        problems.make(RunConfig(sim=None))
+        problems.make(RunConfig(problem="coevolution", objectives=("walk",)))
     with pytest.raises(ValueError, match="does not vary the floor friction"):
-        problems.make(RunConfig(sim=SimConfig(friction_scale_min=0.5)))
+        problems.make(RunConfig(problem="coevolution", objectives=("walk",),
+                                sim=SimConfig(friction_scale_min=0.5)))
 
 
 def test_the_loop_reports_progress_through_a_callback(demo_task, tmp_path):
@@ -174,7 +175,7 @@ def test_the_loop_reports_progress_through_a_callback(demo_task, tmp_path):
 
     config = problems.presets(demo_task)["quick"]
     seen = []
-    runner.run(config, tmp_path / "run", progress=False,
+    runner.run(config, tmp_path / "run", problem=problems.make(config), progress=False,
                progress_fn=lambda generation, rows: seen.append((generation, rows)),
                log=lambda *args: None)
     assert [generation for generation, _ in seen] == [1, 2, 3]
@@ -202,7 +203,7 @@ def test_the_robot_tasks_share_one_base(name):
     from pinojax.config import RunConfig
     from pinojax.problems.robot import RobotProblem
 
-    preset = (problems.presets(name) or {"default": RunConfig()})["default"]
+    preset = problems.presets(name)["default"]
     problem = problems.make(preset)
     assert isinstance(problem, RobotProblem)
     assert problem.replays[0] == "alone"
@@ -220,8 +221,9 @@ def test_the_paper_body_task_evolves_the_controller_on_the_papers_body():
     from pinojax.engine.sim_config import SimConfig
 
     sim = SimConfig(episode_s=0.01)
-    body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))
-    free = problems.make(RunConfig(sim=sim))
+    body = problems.make(RunConfig(problem="coevolution_paper_body", objectives=("walk",),
+                                     sim=sim))
+    free = problems.make(RunConfig(problem="coevolution", objectives=("walk",), sim=sim))
     assert body.genome.size == free.genome.size
     genes = np.asarray(jax.random.uniform(jax.random.key(0), (4, body.genome.size)))
     np.testing.assert_allclose(np.asarray(jax.vmap(body.lengths)(genes)),
@@ -268,21 +270,23 @@ def test_the_loop_takes_an_algorithm_object_and_carries_its_state(demo_task, tmp
                                                                 algorithm="random_search"))
     folder = tmp_path / "run"
     quiet = dict(progress=False, log=lambda *args: None)
-    runner.run(config, folder, algorithm=search, **quiet)
+    runner.run(config, folder, problem=problems.make(config), algorithm=search, **quiet)
     assert json.loads((folder / "config.json").read_text())["config"]["ga"]["algorithm"] \
         == "random_search"
-    runner.run(dataclasses.replace(config, generations=5), folder, algorithm=search,
-               resume=True, **quiet)
+    runner.run(dataclasses.replace(config, generations=5), folder,
+               problem=problems.make(config), algorithm=search, resume=True, **quiet)
     template = runner.initial_state(config, problems.make(config), search)
     metadata = config.fingerprint(problems.make(config).fingerprint())
     generation, state = Checkpointer(folder, metadata).restore(template)
     assert generation == 5 and int(state.archive["steps"][0]) == 5
     with pytest.raises(ValueError, match="the algorithm given is 'random_search', the config "
                                          "names 'ga'"):
-        runner.run(problems.presets(demo_task)["quick"], tmp_path / "other", algorithm=search,
+        other = problems.presets(demo_task)["quick"]
+        runner.run(other, tmp_path / "other", problem=problems.make(other), algorithm=search,
                    **quiet)
     with pytest.raises(ValueError, match="unknown algorithm 'random_search'"):
-        runner.run(config, tmp_path / "unregistered", **quiet)  # by name: not registered
+        # by name: not registered
+        runner.run(config, tmp_path / "unregistered", problem=problems.make(config), **quiet)
 
 
 def test_each_seed_may_start_from_a_population_of_its_own(tmp_path):

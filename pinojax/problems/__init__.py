@@ -24,9 +24,14 @@ _REGISTRY: dict[str, str | Callable] = {
     "sphere": "pinojax.problems.functions:sphere",
     "rastrigin": "pinojax.problems.functions:rastrigin",
 }
-#: Problems with run configs of their own (`--preset`): "module:function" of
-#: `presets(problem name) -> {preset name: RunConfig}`.
+#: The problem a command line evolves unless --problem names another.
+DEFAULT = "coevolution"
+#: Each registered problem's run configs (`--preset`): "module:function" of
+#: `presets(problem name) -> {preset name: RunConfig}`. The "default" one is the problem's
+#: default config, and the type of its `sim` the dataclass of the task's own settings.
 _PRESETS: dict[str, str | Callable] = {
+    "coevolution": "pinojax.problems.coevolution.presets:presets",
+    "coevolution_paper_body": "pinojax.problems.coevolution.presets:presets",
     "pino_controller": "pinojax.problems.pino_controller:presets",
     "pino_controller_paper": "pinojax.problems.pino_controller:presets",
     "pino_controller_slow": "pinojax.problems.pino_controller:presets",
@@ -38,9 +43,10 @@ _PRESETS: dict[str, str | Callable] = {
 def register(name: str, factory: str | Callable,
              presets: str | Callable | None = None) -> None:
     """Register `factory(config: RunConfig) -> Problem` under `name` (or "module:function",
-    imported when the problem is first made) and, if given, its run configs:
-    `presets(name) -> {preset name: RunConfig}` (or "module:function"), which `--preset`
-    then picks from instead of `pinojax.config.PRESETS`."""
+    imported when the problem is first made) and its run configs: `presets(name) -> {preset
+    name: RunConfig}` (or "module:function"), which `--preset` picks from; its "default" is
+    the problem's default config, whose `sim` is an instance of the task's settings dataclass
+    (or None). Without presets the problem runs with `plain_presets`."""
     _REGISTRY[name] = factory
     if presets is not None:
         _PRESETS[name] = presets
@@ -68,14 +74,51 @@ def _load(reference: str) -> Callable:
     return getattr(importlib.import_module(module), function)
 
 
-def presets(name: str) -> dict | None:
-    """The named run configs (`--preset`) of the problem `name` where it declares its own
-    (experiment A's 10-s episodes and table 1, say), else None: the problem runs with
-    `pinojax.config.PRESETS`."""
+def presets(name: str) -> dict:
+    """The named run configs (`--preset`) of the problem `name`: its own where it declares
+    them (experiment A's 10-s episodes and table 1, say), else `plain_presets(name)`."""
     if name in _PRESETS:
         declared = _PRESETS[name]
         return (_load(declared) if isinstance(declared, str) else declared)(name)
-    return None
+    return plain_presets(name)
+
+
+def plain_presets(name: str) -> dict:
+    """The run configs of a problem that declares none (a plug-in): the GA's defaults, one
+    objective named "fitness" unless --objectives names others, and no settings of its own."""
+    from pinojax.config import RunConfig
+
+    return {"default": RunConfig(problem=name, objectives=("fitness",))}
+
+
+def config_type(name: str) -> type | None:
+    """The dataclass of the problem's own settings (`RunConfig.sim`), from its default config;
+    None for a problem that has none."""
+    sim = presets(name)["default"].sim
+    return None if sim is None else type(sim)
+
+
+def load_config(run_dir, *, problem: str | None = None):
+    """The RunConfig saved in a run folder's config.json, its `sim` the named problem's
+    settings dataclass; ValueError (one line) if there is none.
+
+    A run folder is data: a config.json naming a problem that is not registered (a
+    "module:function" plug-in, which making the problem would import and call) is refused
+    unless the caller names the same plug-in as `problem` (the command line's `--problem`).
+    """
+    from pinojax.config import ConfigError, RunConfig
+
+    saved = RunConfig.read(run_dir)
+    path = f"{run_dir}/config.json"
+    name = saved["problem"]
+    if name not in _REGISTRY and name != problem:
+        raise ConfigError(f"{path} names the plug-in problem {name!r}, code from "
+                          "outside pinojax, and a run folder never loads code by itself: "
+                          f"give --problem {name} to load it")
+    try:
+        return RunConfig.from_dict(saved, config_type(name))
+    except (ValueError, KeyError, TypeError) as error:
+        raise ConfigError(f"{path} is not a readable pinojax config ({error})") from None
 
 
 def make(config) -> Problem:
@@ -85,4 +128,5 @@ def make(config) -> Problem:
     return _factory(config.problem)(config)
 
 
-__all__ = ["Problem", "make", "names", "presets", "register"]
+__all__ = ["DEFAULT", "Problem", "config_type", "load_config", "make", "names", "presets",
+           "register"]

@@ -76,7 +76,7 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
         raise CheckpointError(f"{folder} is a file, not a pinojax run folder")
     if not folder.is_dir():
         raise CheckpointError(f"{folder} is not a pinojax run folder (no such folder)")
-    config = RunConfig.load(folder)
+    config = problems.load_config(folder)
     results.check_results(folder)
     best = results.load_best(folder, best_dir)
     genes = best.get("genes")

@@ -3,9 +3,10 @@ import functools, sys, time
 import jax, jax.numpy as jnp
 from pinojax import problems, runner
 from pinojax.engine import rollout, morphology
+from pinojax.problems.coevolution import presets as coevolution_presets
 from mujoco import mjx
 
-config = runner.PRESETS["default"]
+config = coevolution_presets.PRESETS["default"]
 problem = problems.make(config)
 P = 100
 genes = jax.ShapeDtypeStruct((P, problem.genome.size), jnp.float32)

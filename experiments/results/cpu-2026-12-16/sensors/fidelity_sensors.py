@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pinojax.config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.problems import coevolution
 
 HERE = Path(__file__).resolve().parent

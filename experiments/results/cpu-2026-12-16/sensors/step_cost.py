@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from pinojax.engine._mjx import mjx
-from pinojax.config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.engine import rollout
 from pinojax.problems.coevolution import CoevolutionProblem
 n = int(sys.argv[1])

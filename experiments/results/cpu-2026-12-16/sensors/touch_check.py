@@ -10,7 +10,7 @@ import jax
 import numpy as np
 
 from pinojax.engine._mjx import mjx
-from pinojax.config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.problems.coevolution import CoevolutionProblem
 from pinojax.engine import rollout
 p = CoevolutionProblem(SimConfig())

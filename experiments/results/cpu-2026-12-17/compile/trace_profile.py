@@ -1,7 +1,8 @@
 import cProfile, pstats, time, dataclasses, functools, io
 import jax
 from pinojax import problems, runner, evolve
-config = runner.PRESETS["default"]
+from pinojax.problems.coevolution import presets as coevolution_presets
+config = coevolution_presets.PRESETS["default"]
 config = dataclasses.replace(config, ga=dataclasses.replace(config.ga, population_size=100))
 problem = problems.make(config)
 ga = config.ga

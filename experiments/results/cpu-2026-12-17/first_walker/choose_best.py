@@ -12,7 +12,7 @@ from pinojax.io import results
 from pinojax.io.checkpoint import Checkpointer
 src, dst = Path(sys.argv[1]), Path(sys.argv[2])
 shutil.rmtree(dst, ignore_errors=True); shutil.copytree(src, dst)
-config = runner.load_config(dst)
+config = problems.load_config(dst)
 problem = problems.make(config)
 template = runner._initial_states(config.seed, config.seeds, config.ga, problem.genome.size, len(problem.objectives))
 ck = Checkpointer(dst, config.fingerprint(problem.fingerprint()))

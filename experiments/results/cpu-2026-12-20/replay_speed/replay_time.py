@@ -1,7 +1,7 @@
 import json, time
 from pathlib import Path
 import mujoco
-from pinojax.config import SimConfig
+from pinojax.engine.sim_config import SimConfig
 from pinojax.problems.coevolution import replay_genome
 w = Path("experiments/results/walkers/seed-0")
 genes = json.loads((w / "genome.json").read_text())["genes"]

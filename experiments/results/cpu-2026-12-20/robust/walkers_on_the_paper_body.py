@@ -4,7 +4,8 @@ from pathlib import Path
 import numpy as np
 from pinojax import problems
 from pinojax.engine import replay
-from pinojax.config import RunConfig, SimConfig
+from pinojax.config import RunConfig
+from pinojax.engine.sim_config import SimConfig
 sim = SimConfig()
 body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))
 rows = []

@@ -15,7 +15,7 @@ from pinojax import problems
 from pinojax.config import RunConfig
 
 run, out = Path(sys.argv[1]), Path(sys.argv[2])
-config = RunConfig.load(run)
+config = problems.load_config(run)
 problem = problems.make(config)
 population = np.asarray(json.loads((run / "population.json").read_text())["genes"])
 best = json.loads((run / "best" / "genome.json").read_text())

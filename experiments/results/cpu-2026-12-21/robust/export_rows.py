@@ -14,7 +14,7 @@ from pinojax import problems
 from pinojax.config import RunConfig
 
 population, run, out, count = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3]), int(sys.argv[4])
-problem = problems.make(RunConfig.load(run))
+problem = problems.make(problems.load_config(run))
 genes = np.asarray(json.loads(population.read_text())["genes"])[:count]
 for k, row in enumerate(genes):
     best = problem.write_solution(out / f"seed-{k}", row, np.array([np.nan]), seed=k)
