@@ -11,7 +11,7 @@ import pytest
 from pinojax import evolve
 from pinojax.engine import rollout
 from pinojax.problems import coevolution
-from pinojax.problems.robot import Perturbation, massed, sloped
+from pinojax.engine.conditions import Perturbation, randomize
 from pinojax.engine.sim_config import SimConfig
 
 SLOPED = SimConfig(slope_max_deg=5.0, episodes_per_genome=3)
@@ -54,7 +54,9 @@ def test_a_seeded_condition_set_is_the_same_in_every_generation():
 def test_sloped_models_carry_one_gravity_a_robot():
     problem = coevolution.problem_for(SimConfig())
     slopes = jnp.array([-0.1, 0.0, 0.2])
-    models, axes = sloped(problem.model, None, slopes)
+    models, axes = randomize(problem.model, None, Perturbation(
+        push=None, friction_scale=jnp.ones(3), slope_rad=slopes), friction=False)
+    assert axes.opt.gravity == 0 and axes.geom_friction is None
     gravity = jax.vmap(lambda m: m.opt.gravity, in_axes=(axes,))(models)
     np.testing.assert_allclose(np.asarray(gravity),
                                np.asarray(rollout.slope_gravity(np, np.array([0, 0, -9.81]),
@@ -88,12 +90,14 @@ def test_link_masses_are_drawn_within_the_range_one_factor_a_body():
 
 
 def jitted_massed(model, factors):
-    """`massed(model, None, factors)` compiled (op by op, deriving the constants of two models
+    """`randomize` of link masses `factors` (N, nbody) on one model, compiled (op by op, deriving the constants of two models
     took most of a minute on the 2-core CPU), its in_axes taken from the trace."""
     static = {}
 
     def run(model, factors):
-        models, static["axes"] = massed(model, None, factors)
+        massed = Perturbation(push=None, friction_scale=jnp.ones(factors.shape[0]),
+                              mass_scale=factors)
+        models, static["axes"] = randomize(model, None, massed, friction=False)
         return models
 
     return jax.jit(run)(model, factors), static["axes"]

@@ -11,7 +11,7 @@ import pytest
 
 from pinojax.engine import floor, rollout
 from pinojax.problems import coevolution
-from pinojax.problems.robot import Perturbation, roughened
+from pinojax.engine.conditions import Perturbation, randomize
 from pinojax.robots import BIPED10, Layout
 from pinojax.engine.sim_config import SimConfig
 
@@ -116,7 +116,8 @@ def test_roughened_models_carry_one_floor_a_robot():
     problem = coevolution.problem_for(ROUGH)
     grid = problem.layout.floor
     elevation = jnp.stack([jnp.zeros(grid.size), jnp.full(grid.size, 0.25)])
-    models, axes = roughened(problem.model, None, elevation, grid)
+    rough = Perturbation(push=None, friction_scale=jnp.ones(2), floor_elevation=elevation)
+    models, axes = randomize(problem.model, None, rough, friction=False, grid=grid)
     second = rollout._take(models, axes, 1)
     assert np.asarray(second.hfield_data).tolist() == [0.25] * grid.size
     assert np.all(np.asarray(rollout._take(models, axes, 0).hfield_data) == 0)

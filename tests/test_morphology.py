@@ -18,12 +18,20 @@ def random_lengths(rng):
     return biped10.lengths_from_leg(thigh, shank)
 
 
+#: What the biped's edit changes and what MuJoCo derives from it, against a compiled MJCF.
+EDITED_FIELDS = (
+    "body_pos", "body_ipos", "body_mass", "body_inertia", "body_subtreemass",
+    "body_invweight0", "dof_invweight0", "geom_size", "geom_pos", "geom_rbound", "geom_aabb",
+    "site_pos", "qpos0",
+)
+
+
 @pytest.mark.parametrize("trial", range(4))
 def test_edited_model_matches_compiled_mjcf(edit_fn, trial):
     lengths = random_lengths(np.random.default_rng(trial))
     edited = edit_fn(jnp.array(lengths))
     reference = BIPED10.compile(lengths)
-    for field in morphology.EDITED_FIELDS:
+    for field in EDITED_FIELDS:
         ours, theirs = np.asarray(getattr(edited, field)), getattr(reference, field)
         scale = np.maximum(np.abs(theirs), 1e-9)
         assert np.max(np.abs(ours - theirs) / scale) <= 1e-6, field

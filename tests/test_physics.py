@@ -99,7 +99,7 @@ def test_a_slope_is_replayed_as_simulated_and_tips_a_standing_robot_downhill(
 
 
 def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn):
-    """Each link's mass and inertia scaled (`problems.robot.massed`, the conditions of
+    """Each link's mass and inertia scaled (`engine.conditions.randomize`, the conditions of
     `SimConfig.mass_scale_max`): the constants MJX derives again are the C engine's after
     `mj_setConst`, and the falling robot's MJX episode and its replay under the same masses
     agree as with the robot's own masses, which give another episode."""
@@ -138,13 +138,13 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
 def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlier(
         biped, nominal_mjx, trajectory_fn):
     """A ridge 1.5 cm high across the robot's path, on the rough floor's heightfield
-    (`pinojax.engine.floor`, its elevation set by `problems.robot.roughened` as the conditions of
+    (`pinojax.engine.floor`, its elevation set by `engine.conditions.randomize` as the conditions of
     `SimConfig.rough_max_m` are): the MJX episode and the C engine's replay on the same floor
     agree while the robot is up (the two engines' heightfield contacts are not the same
     points: qpos agrees to 1.1e-4 over the 0.46 s, against 1e-6 on the plane), both end with
     its fall at the same step, and the fall comes earlier than on the flat floor."""
     from pinojax.engine import floor
-    from pinojax.problems.robot import roughened
+    from pinojax.engine.conditions import Perturbation, randomize
 
     mj_model = BIPED10.compile(LENGTHS, rough_floor_m=0.02)
     layout = Layout.from_model(BIPED10, mj_model)
@@ -152,7 +152,9 @@ def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlie
     x = grid.vertices_m()[..., 0].ravel()
     ridge = np.where((x > 0.12) & (x < 0.3), 0.75, 0.0)
     model = rollout.configure(mj_model, PHYSICS_SIM)  # compiled with LENGTHS: no edit
-    models, axes = roughened(model, None, jnp.asarray(ridge)[None], grid)
+    rough = Perturbation(push=None, friction_scale=jnp.ones(1),
+                         floor_elevation=jnp.asarray(ridge)[None])
+    models, axes = randomize(model, None, rough, friction=False, grid=grid)
     spec = rollout.Episode(layout, PHYSICS_SIM, biped["controller"], **biped["pd"])
     params = controller_params(1.2, 1.0, 0.2, 0.5)
     joints = np.r_[0, -0.3, 0.2, 0.1, 0, 0, 0.3, 0.05, -0.35, 0]

@@ -22,14 +22,6 @@ import jax.numpy as jnp
 import mujoco
 from pinojax.engine._mjx import mjx
 
-#: Model fields that may differ between genomes (edited by the robot or derived here).
-EDITED_FIELDS = (
-    "body_pos", "body_ipos", "body_mass", "body_inertia", "body_subtreemass",
-    "body_invweight0", "dof_invweight0", "geom_size", "geom_pos", "geom_rbound", "geom_aabb",
-    "site_pos", "qpos0",
-)
-
-
 def derived_constants(model: mjx.Model) -> dict[str, jax.Array]:
     """Constants that `mj_setConst` derives from masses and geometry, recomputed in JAX.
 
@@ -78,25 +70,39 @@ def derived_constants(model: mjx.Model) -> dict[str, jax.Array]:
             "dof_invweight0": dof_inv, "meaninertia": meaninertia}
 
 
+def edited_fields(model: mjx.Model, fields: dict[str, jax.Array]) -> dict[str, jax.Array]:
+    """`fields` (one genome's edit, a robot's `edit_geometry`) and the constants MuJoCo derives
+    from them, recomputed (`derived_constants`): {dotted model field: array}."""
+    derived = derived_constants(model.tree_replace(fields))
+    derived["stat.meaninertia"] = derived.pop("meaninertia")
+    return {**fields, **derived}
+
+
 def edit_model(model: mjx.Model, fields: dict[str, jax.Array]) -> mjx.Model:
-    """`model` with one genome's edited `fields` (a robot's `edit_geometry`) applied and the
-    constants MuJoCo derives from them recomputed."""
-    model = model.tree_replace(fields)
-    derived = derived_constants(model)
-    meaninertia = derived.pop("meaninertia")
-    model = model.tree_replace(derived)
-    return model.tree_replace({"stat.meaninertia": meaninertia})
+    """`model` with one genome's edited `fields` applied and the constants MuJoCo derives from
+    them recomputed."""
+    return model.tree_replace(edited_fields(model, fields))
+
+
+def unbatched_axes(model: mjx.Model) -> mjx.Model:
+    """The in_axes of one model shared by every world: None at every field."""
+    return jax.tree_util.tree_map(lambda _: None, model)
+
+
+def batched(models: mjx.Model, in_axes, fields: dict[str, jax.Array]):
+    """`models` with `fields` {dotted name: (N, ...) array} set, and their in_axes: 0 at those
+    fields, the rest as `in_axes` says (None: nothing batched yet). The one in_axes builder of
+    the morphology and the conditions (`pinojax.engine.conditions.randomize`)."""
+    axes = unbatched_axes(models) if in_axes is None else in_axes
+    return models.tree_replace(fields), axes.tree_replace({name: 0 for name in fields})
 
 
 def build_models(model: mjx.Model, edit: Callable[[jax.Array], dict], params: jax.Array):
     """A batch of models, one per row of `params` (P, ...), and the `in_axes` tree that vmaps
     over it; `edit(row) -> fields` is the robot's edit of one genome (its link lengths).
 
-    Only the edited fields carry the population axis; everything else stays shared.
+    Only the edited fields (the robot's and what MuJoCo derives from them) carry the population
+    axis; everything else stays shared.
     """
-    batched = jax.vmap(lambda one: edit_model(model, edit(one)))(params)
-    in_axes = jax.tree_util.tree_map(lambda _: None, model)
-    in_axes = in_axes.tree_replace({name: 0 for name in EDITED_FIELDS + ("stat.meaninertia",)})
-    shared = model.tree_replace({name: getattr(batched, name) for name in EDITED_FIELDS})
-    shared = shared.tree_replace({"stat.meaninertia": batched.stat.meaninertia})
-    return shared, in_axes
+    fields = jax.vmap(lambda one: edited_fields(model, edit(one)))(params)
+    return batched(model, None, fields)

@@ -30,84 +30,12 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax.engine import floor, morphology, rollout
+from pinojax.engine import floor, rollout
+from pinojax.engine.conditions import Perturbation, randomize
 from pinojax.problems import objectives
 from pinojax.problems.base import remembers_recent
 from pinojax.robots import Layout, Robot
 from pinojax.engine.sim_config import SimConfig
-
-
-@jax.tree_util.register_dataclass
-@dataclasses.dataclass(frozen=True)
-class Perturbation:
-    """The conditions of N episodes (a leading (N,) axis): a push, a floor friction and, where
-    `SimConfig.slope_max_deg`, `mass_scale_max` and `rough_max_m` are set, a slope, the links'
-    masses and a rough floor."""
-
-    push: rollout.Push            # (N,) pushes
-    friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
-    slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
-    mass_scale: jax.Array | None = None  # (N, nbody) factor on each body's mass and inertia
-    floor_elevation: jax.Array | None = None  # (N, nrow * ncol) the rough floor (`pinojax.engine.floor`)
-
-
-def _unbatched(models, in_axes):
-    """`in_axes`, or where it is None (nothing batched yet) a tree of None like `models`."""
-    return jax.tree_util.tree_map(lambda _: None, models) if in_axes is None else in_axes
-
-
-def scaled_friction(models, in_axes, scale):
-    """Models (N,) whose geoms' sliding friction is scaled by `scale` (N,), and their in_axes
-    (in: None where nothing is batched yet)."""
-    in_axes = _unbatched(models, in_axes)
-    factor = jnp.stack([scale, jnp.ones_like(scale), jnp.ones_like(scale)], axis=-1)[:, None, :]
-    friction = models.geom_friction if in_axes.geom_friction == 0 else models.geom_friction[None]
-    return (models.tree_replace({"geom_friction": friction * factor}),
-            in_axes.tree_replace({"geom_friction": 0}))
-
-
-def massed(models, in_axes, scale):
-    """Models (N,) whose bodies' masses and inertias are scaled by `scale` (N, nbody), with
-    the constants MuJoCo derives from them recomputed (`morphology.derived_constants`, as
-    `mj_setConst` does for the C engine's replay), and their in_axes (in: None where nothing
-    is batched yet)."""
-    in_axes = _unbatched(models, in_axes)
-
-    def one(model, factor):  # only the fields that change, so only they carry the robot axis
-        edited = morphology.edit_model(model, {
-            "body_mass": model.body_mass * factor,
-            "body_inertia": model.body_inertia * factor[:, None]})
-        return {name: getattr(edited, name) for name in _MASS_FIELDS} | {
-            "stat.meaninertia": edited.stat.meaninertia}
-
-    fields = jax.vmap(one, in_axes=(in_axes, 0))(models, scale)
-    return models.tree_replace(fields), in_axes.tree_replace({name: 0 for name in fields})
-
-
-def roughened(models, in_axes, elevation, grid: floor.Grid):
-    """Models (N,) whose rough floor (`grid`) has the elevation data (N, nrow * ncol) in [0, 1],
-    and their in_axes (in: None where nothing is batched yet)."""
-    in_axes = _unbatched(models, in_axes)
-    count = elevation.shape[0]
-    data = models.hfield_data if in_axes.hfield_data == 0 else jnp.broadcast_to(
-        models.hfield_data, (count, *models.hfield_data.shape))
-    data = data.at[:, grid.adr:grid.adr + grid.size].set(elevation.astype(data.dtype))
-    return models.tree_replace({"hfield_data": data}), in_axes.tree_replace({"hfield_data": 0})
-
-
-#: What scaling the links' masses changes: the masses and inertias and what MuJoCo derives
-#: from them (`morphology.edit_model`; the mean inertia besides).
-_MASS_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0",
-                "dof_invweight0")
-
-
-def sloped(models, in_axes, slope_rad):
-    """Models (N,) whose gravity is tilted by each robot's slope (N,) [rad]
-    (`rollout.slope_gravity`), and their in_axes (in: None where nothing is batched yet)."""
-    in_axes = _unbatched(models, in_axes)
-    gravity = rollout.slope_gravity(jnp, models.opt.gravity, slope_rad)
-    return (models.tree_replace({"opt.gravity": gravity}),
-            in_axes.tree_replace({"opt.gravity": 0}))
 
 
 class RobotProblem:
@@ -222,18 +150,10 @@ class RobotProblem:
         outside = ~jnp.all((population >= 0) & (population <= 1), axis=-1)  # NaN: False
         models, in_axes, params, initial = self.population_inputs(population.astype(self.dtype))
         push = conditions
-        if isinstance(conditions, Perturbation):  # the floor of each robot's episode
+        if isinstance(conditions, Perturbation):  # the floor and body of each robot's episode
             push = conditions.push
-            if self.varies_friction:
-                models, in_axes = scaled_friction(models, in_axes,
-                                                  conditions.friction_scale.astype(self.dtype))
-            if conditions.slope_rad is not None:
-                models, in_axes = sloped(models, in_axes, conditions.slope_rad.astype(self.dtype))
-            if conditions.mass_scale is not None:
-                models, in_axes = massed(models, in_axes, conditions.mass_scale.astype(self.dtype))
-            if conditions.floor_elevation is not None:
-                models, in_axes = roughened(models, in_axes, conditions.floor_elevation,
-                                            self.layout.floor)
+            models, in_axes = randomize(models, in_axes, conditions,
+                                        friction=self.varies_friction, grid=self.layout.floor)
         metrics = rollout.simulate_population(self.episode, models, in_axes, params, initial,
                                               push)
         metrics = dataclasses.replace(metrics, diverged=metrics.diverged | outside)

@@ -51,7 +51,8 @@ from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout
 from pinojax.engine import mjcf
 from pinojax.io import results
-from pinojax.problems.robot import Perturbation, RobotProblem
+from pinojax.engine.conditions import Perturbation
+from pinojax.problems.robot import RobotProblem
 from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
 
