@@ -28,7 +28,6 @@ import numpy as np
 from pinojax import problems
 from pinojax.engine import gait
 from pinojax.problems import objectives
-from pinojax.config import RunConfig
 from pinojax.problems import pino_controller as pc
 
 STARTS = 8

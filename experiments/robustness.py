@@ -9,7 +9,7 @@ them). Every genome is replayed in the C engine (float64) on its robot.xml, with
 recorded there (the defaults where it records none) and an episode of --episode-s: once unpushed, and once for each push, which
 changes the root's horizontal velocity by --push-m-s at --push-at-s towards +x (forward), -x,
 +y (left) and -y; with --slope-deg A also unpushed on a floor descending along +x by A
-(downhill) and by -A (uphill), simulated as gravity tilted by that angle (`rollout.slope_gravity`,
+(downhill) and by -A (uphill), simulated as gravity tilted by that angle (`floor.slope_gravity`,
 as the evolution's `--slope-max-deg` conditions); with --mass-scale F and --mass-draws N also
 unpushed with each link's mass and inertia scaled by a factor in [1 - F, 1 + F], N draws from
 --mass-seed (`mass_draws`: the same N bodies for every folder and seed; as the evolution's

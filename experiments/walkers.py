@@ -91,7 +91,6 @@ def rechosen(run_dir: Path, episode_s: float, count: int) -> dict[int, dict]:
     MJX batch of that length, up to `count` distinct ones replayed alone in MJX and in the C
     engine, the best by the worse of the two. {seed index: {"genes", "fitness", "scores"}}."""
     from pinojax import runner
-    from pinojax.config import RunConfig
     from pinojax.io.checkpoint import Checkpointer
 
     config = problems.load_config(run_dir)

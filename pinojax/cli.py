@@ -12,7 +12,6 @@ import csv
 import dataclasses
 import io
 import os
-import re
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -20,6 +19,7 @@ from typing import Annotated, Literal, NoReturn, Optional
 
 import tyro
 
+from pinojax._tyro import one_line
 from pinojax.config import RunConfig
 
 #: How every command line here is generated from the config dataclasses: nested fields keep
@@ -80,36 +80,6 @@ class UsageError(Exception):
     """A command line that cannot be parsed; the message is one line."""
 
 
-_BOX = "│┃|"
-_RULES = set("─━═-+╭╮╰╯ ")
-
-
-def _one_line(text: str) -> str:
-    """tyro's error message as one line: the paragraph after the title, without the help hint.
-
-    tyro draws a box where the terminal has box characters (the title in its top border) and
-    otherwise separates title, message and hint by rules of dashes."""
-    text = re.sub(r"\x1b\[[0-9;]*m", "", text)
-    paragraphs, current, titled = [], [], False
-    for line in text.splitlines():
-        if line.lstrip().startswith("╭"):  # the box's top border holds the title
-            titled = True
-            continue
-        inner = line.strip().strip(_BOX).strip()
-        if not inner or set(inner) <= _RULES:
-            if current:
-                paragraphs.append(" ".join(current))
-            current = []
-            continue
-        current.append(inner)
-    if current:
-        paragraphs.append(" ".join(current))
-    paragraphs = [p for p in paragraphs if not p.startswith("For full helptext")]
-    if not titled and len(paragraphs) > 1:
-        paragraphs = paragraphs[1:]  # the first is the title
-    return paragraphs[0] if paragraphs else " ".join(text.split())
-
-
 def parse(cls, argv, *, default=None, prog: str):
     """`argv` parsed by tyro into `cls` (a dataclass of settings). --help prints the help and
     exits 0; a bad command line raises UsageError with tyro's message on one line."""
@@ -120,7 +90,7 @@ def parse(cls, argv, *, default=None, prog: str):
     except SystemExit as exit_:
         if exit_.code in (0, None):
             raise
-        raise UsageError(_one_line(captured.getvalue())) from None
+        raise UsageError(one_line(captured.getvalue())) from None
     except ValueError as error:  # a dataclass's own check that tyro passes on
         raise UsageError(str(error)) from None
 

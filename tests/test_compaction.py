@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from pinojax.engine import rollout
-from pinojax.config import RunConfig
 from pinojax.engine.sim_config import SimConfig
 from pinojax import problems
 

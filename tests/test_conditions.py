@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pinojax import evolve
-from pinojax.engine import rollout
+from pinojax.engine import floor, rollout
 from pinojax.problems import coevolution
 from pinojax.engine.conditions import Perturbation, randomize
 from pinojax.engine.sim_config import SimConfig
@@ -59,7 +59,7 @@ def test_sloped_models_carry_one_gravity_a_robot():
     assert axes.opt.gravity == 0 and axes.geom_friction is None
     gravity = jax.vmap(lambda m: m.opt.gravity, in_axes=(axes,))(models)
     np.testing.assert_allclose(np.asarray(gravity),
-                               np.asarray(rollout.slope_gravity(np, np.array([0, 0, -9.81]),
+                               np.asarray(floor.slope_gravity(np, np.array([0, 0, -9.81]),
                                                                 np.asarray(slopes))), rtol=1e-6)
     assert float(gravity[1, 0]) == 0.0 and float(gravity[2, 0]) > 0  # downhill pulls +x
     np.testing.assert_allclose(np.linalg.norm(np.asarray(gravity), axis=1), 9.81, rtol=1e-6)

@@ -18,7 +18,7 @@ import time
 
 import pytest
 
-from pinojax import cli
+from pinojax import _tyro, cli
 
 
 TESTS = pathlib.Path(__file__).resolve().parent
@@ -254,7 +254,7 @@ def test_sigkill_at_any_moment_then_resume_equals_the_uninterrupted_run(
     " ------------\n  For full helptext, run coevolve --help \n",
 ])
 def test_tyro_messages_become_one_line(text):
-    assert cli._one_line(text) == "Error parsing config.sim: timestep_s must be a number"
+    assert _tyro.one_line(text) == "Error parsing config.sim: timestep_s must be a number"
 
 
 # A run folder is data

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pinojax import cli, evolve
-from pinojax.config import GAConfig, RunConfig
+from pinojax.config import GAConfig
 from pinojax import problems
 from test_algorithms import Noisy
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import PHYSICS_SIM, build_models, controller_params, edit_model
-from pinojax.engine import replay, rollout
+from pinojax.engine import floor, replay, rollout
 from pinojax.problems import objectives
 from pinojax.control import matsuoka
 from pinojax.control.pd import pd_torque
@@ -74,14 +74,14 @@ def test_falling_with_controller_matches_native(biped, nominal_mjx, trajectory_f
 
 def test_a_slope_is_replayed_as_simulated_and_tips_a_standing_robot_downhill(
         biped, nominal_mjx, trajectory_fn):
-    """On a floor descending 8 deg along +x (gravity tilted, `rollout.slope_gravity`) the MJX
+    """On a floor descending 8 deg along +x (gravity tilted, `floor.slope_gravity`) the MJX
     episode and the C engine's replay under the same slope agree as on the flat floor, and the
     held posture, which stands on the flat floor, tips forward: its centre of mass moves
     downhill by centimetres in 0.5 s."""
     slope = np.deg2rad(8.0)
     edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
     tilted = edited.tree_replace(
-        {"opt.gravity": rollout.slope_gravity(jnp, edited.opt.gravity, slope)})
+        {"opt.gravity": floor.slope_gravity(jnp, edited.opt.gravity, slope)})
     np.testing.assert_allclose(np.asarray(tilted.opt.gravity),
                                9.81 * np.array([np.sin(slope), 0.0, -np.cos(slope)]), rtol=1e-12)
     params = controller_params(0, 0, 0, 0)
@@ -143,7 +143,6 @@ def test_a_rough_floor_is_replayed_as_simulated_and_trips_a_falling_robot_earlie
     agree while the robot is up (the two engines' heightfield contacts are not the same
     points: qpos agrees to 1.1e-4 over the 0.46 s, against 1e-6 on the plane), both end with
     its fall at the same step, and the fall comes earlier than on the flat floor."""
-    from pinojax.engine import floor
     from pinojax.engine.conditions import Perturbation, randomize
 
     mj_model = BIPED10.compile(LENGTHS, rough_floor_m=0.02)

@@ -1,6 +1,7 @@
 """The shape of the package: no import cycles, no biped words in the generic modules, and a new
 task that is a new package plus one registry line."""
 
+import ast
 import csv
 import json
 import re
@@ -33,19 +34,123 @@ def test_the_cycle_check_finds_a_deferred_import_cycle(tmp_path, capsys):
     assert "cycle: loop.a <-> loop.b" in capsys.readouterr().out
 
 
-#: Words of the biped's body and gait that only its task may use.
-BIPED_WORDS = ("upper_body", "thigh", "shank", "lengths_m", "biped10", "walks")
-GENERIC = ("cli.py", "config.py", "runner.py", "evolve.py", "io")
+#: Words of a robot's body and gait that only the tasks and the engine may use (also as the
+#: start of a longer word: walks, gaits, qpos0).
+ROBOT_WORDS = ("biped", "gait", "walk", "filmstrip", "stride", "qpos", "upper_body", "thigh",
+               "shank", "lengths_m")
+#: The generic modules: the evolution loop, its settings, command line, cache and files.
+GENERIC = ("evolve.py", "config.py", "cli.py", "_tyro.py", "_fields.py", "_faults.py",
+           "program_cache.py", "runner*.py", "io/**/*.py", "ga/**/*.py")
+#: Modules being split by concern, which still hold the robot tasks' show and its sizes.
+SPLITTING = {"runner.py": "the run loop, its devices, warm-up and results phase are to be split "
+                          "by concern", "io/results.py": "the run folder's files are to be "
+                          "split by concern, the robot tasks' show to move to their base"}
 
 
-def test_the_generic_modules_name_no_biped_quantity():
-    files = [p for name in GENERIC for p in sorted((ROOT / "pinojax").glob(name))]
-    files = [f for p in files for f in ([p] if p.is_file() else sorted(p.rglob("*.py")))]
-    assert len(files) >= 8
-    found = [f"{f.relative_to(ROOT)}:{i + 1}: {word}"
-             for f in files for i, line in enumerate(f.read_text().splitlines())
-             for word in BIPED_WORDS if re.search(rf"\b{word}\b", line)]
+def _generic_files() -> list[Path]:
+    return sorted({f for pattern in GENERIC for f in (ROOT / "pinojax").glob(pattern)})
+
+
+def _splitting(files, splitting=tuple(SPLITTING)) -> list:
+    """`files` as pytest params, those of the modules `splitting` (still being split) marked
+    xfail (not strict)."""
+    params = []
+    for f in files:
+        name = str(f.relative_to(ROOT / "pinojax"))
+        marks = ([pytest.mark.xfail(reason=SPLITTING[name], strict=False)]
+                 if name in splitting else [])
+        params.append(pytest.param(f, id=name, marks=marks))
+    return params
+
+
+def _docstrings(tree) -> set[int]:
+    """ids of the string statements of `tree` that document (docstrings and attribute
+    docstrings: a string standing alone as a statement)."""
+    return {id(node.value) for node in ast.walk(tree) if isinstance(node, ast.Expr)
+            and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)}
+
+
+def _names_and_strings(tree) -> list[tuple[int, str]]:
+    """(line, text) of every identifier and string of the code of `tree`, documentation and
+    comments aside."""
+    documented = _docstrings(tree)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            found.append((node.lineno, node.id))
+        elif isinstance(node, ast.Attribute):
+            found.append((node.lineno, node.attr))
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            found.append((node.lineno, node.name))
+        elif isinstance(node, ast.arg):
+            found.append((node.lineno, node.arg))
+        elif isinstance(node, ast.keyword) and node.arg:
+            found.append((node.value.lineno, node.arg))
+        elif isinstance(node, ast.alias):
+            found.append((node.lineno, node.asname or node.name))
+        elif (isinstance(node, ast.Constant) and isinstance(node.value, str)
+              and id(node) not in documented):
+            found.append((node.lineno, node.value))
+    return found
+
+
+def _imports(tree) -> set[str]:
+    """The pinojax modules `tree` imports (at the top or inside a function), as dotted names:
+    `from pinojax.x import y` counts as pinojax.x.y."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            out |= {f"{node.module}.{alias.name}" for alias in node.names}
+    return {name for name in out if name.startswith("pinojax")}
+
+
+def test_the_guard_covers_every_generic_module():
+    names = {str(f.relative_to(ROOT / "pinojax")) for f in _generic_files()}
+    assert {"evolve.py", "config.py", "cli.py", "program_cache.py", "runner.py",
+            "io/results.py", "io/checkpoint.py", "ga/algorithms.py", "ga/strategies.py"} <= names
+
+
+@pytest.mark.parametrize("path", _splitting(_generic_files(), ()))
+def test_a_generic_module_imports_neither_the_engine_nor_a_task(path):
+    """Only the command line reaches the task registry (pinojax.problems), and no generic module
+    the engine or a task package (pinojax.problems.<task>)."""
+    imported = _imports(ast.parse(path.read_text()))
+    registry = {"pinojax.problems", "pinojax.problems.make", "pinojax.problems.presets"}
+    refused = sorted(name for name in imported if name.startswith("pinojax.engine")
+                     or (name.startswith("pinojax.problems")
+                         and not (path.name == "cli.py" and name in registry)))
+    assert refused == []
+
+
+@pytest.mark.parametrize("path", _splitting(_generic_files(), ("io/results.py",)))
+def test_a_generic_module_names_no_robot_quantity(path):
+    found = [f"{line}: {text!r}" for line, text in _names_and_strings(ast.parse(path.read_text()))
+             for word in ROBOT_WORDS if re.search(rf"(?<![a-z]){word}", text.lower())]
     assert found == []
+
+
+def test_the_word_guard_reads_code_not_documentation():
+    tree = ast.parse('"""A biped."""\ndef f(gait):\n    """walks"""\n    return "stride"\n')
+    texts = [text for _, text in _names_and_strings(tree)]
+    assert "gait" in texts and "stride" in texts and "A biped." not in texts
+    assert "walks" not in texts
+
+
+#: The most lines of one module and of one function in pinojax/.
+MODULE_LINES, FUNCTION_LINES = 400, 80
+
+
+@pytest.mark.parametrize("path", _splitting(sorted((ROOT / "pinojax").rglob("*.py"))))
+def test_no_module_is_over_400_lines_nor_a_function_over_80(path):
+    text = path.read_text()
+    long = [f"{node.name}: {node.end_lineno - node.lineno + 1} lines"
+            for node in ast.walk(ast.parse(text))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.end_lineno - node.lineno + 1 > FUNCTION_LINES]
+    assert len(text.splitlines()) <= MODULE_LINES, f"{len(text.splitlines())} lines"
+    assert long == []
 
 
 TASK = '''

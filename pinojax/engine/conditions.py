@@ -27,7 +27,7 @@ class Perturbation:
 
     push: rollout.Push            # (N,) pushes
     friction_scale: jax.Array     # (N,) factor on every geom's sliding friction
-    slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`rollout.slope_gravity`)
+    slope_rad: jax.Array | None = None  # (N,) floor descending along +x (`floor.slope_gravity`)
     mass_scale: jax.Array | None = None  # (N, nbody) factor on each body's mass and inertia
     floor_elevation: jax.Array | None = None  # (N, nrow * ncol) the rough floor (`floor`)
 
@@ -45,7 +45,7 @@ def world_fields(model, conditions: Perturbation, *, friction: bool = True,
         factor = jnp.stack([scale, jnp.ones_like(scale), jnp.ones_like(scale)])[None, :]
         fields["geom_friction"] = model.geom_friction * factor
     if conditions.slope_rad is not None:
-        fields["opt.gravity"] = rollout.slope_gravity(jnp, model.opt.gravity,
+        fields["opt.gravity"] = floor.slope_gravity(jnp, model.opt.gravity,
                                                       conditions.slope_rad.astype(dtype))
     if conditions.mass_scale is not None:
         scale = conditions.mass_scale.astype(dtype)

@@ -130,3 +130,13 @@ def height(xp, grid: Grid | None, elevation, x, y):
     level = xp.where(upper, h00 + fx * (h11 - h01) + fy * (h01 - h00),
                      h00 + fx * (h10 - h00) + fy * (h11 - h10))
     return grid.z0_m + grid.top_m * level
+
+
+def slope_gravity(xp, gravity, slope_rad):
+    """Gravity (3,) [m/s^2] as a robot feels it, in the floor's frame, on a floor that descends
+    along +x by `slope_rad` (negative: uphill): `gravity` turned about the y axis by that
+    angle, so (0, 0, -g) becomes g (sin a, 0, -cos a). A batch of slopes (N,) gives (N, 3).
+    `xp` is numpy or jax.numpy (the C engine's replay and the rollout use the same rule)."""
+    cos, sin = xp.cos(slope_rad), xp.sin(slope_rad)
+    return xp.stack([gravity[0] * cos - gravity[2] * sin, gravity[1] + 0.0 * cos,
+                     gravity[0] * sin + gravity[2] * cos], axis=-1)

@@ -18,7 +18,8 @@ from pinojax.engine import episode, floor, gait
 from pinojax.control.base import Controller, Observation
 from pinojax.control.pd import pd_torque
 from pinojax.robots import Layout
-from pinojax.engine.rollout import slope_gravity, trunk_pitch_roll, with_options
+from pinojax.engine.floor import slope_gravity
+from pinojax.engine.rollout import trunk_pitch_roll, with_options
 from pinojax.engine.sim_config import SimConfig
 
 
@@ -157,7 +158,7 @@ def native_episode(mj_model: mujoco.MjModel, layout: Layout, sim: SimConfig,
     `rollout.simulate` does (the metrics are the same, the record shorter). `push` (a
     `rollout.Push` of one robot, NumPy or JAX) changes the root's horizontal velocity at the
     first control step at or after its time, as in the rollout. `slope_rad` tilts gravity as
-    a floor descending along +x by that angle would (`rollout.slope_gravity`),
+    a floor descending along +x by that angle would (`floor.slope_gravity`),
     `friction_scale` scales every geom's sliding friction, and `mass_scale` (nbody,) each
     body's mass and inertia (then `mj_setConst` derives the model's constants again, as
     `pinojax.engine.morphology.derived_constants` does in MJX), and `floor_elevation` (nrow * ncol,)

@@ -80,16 +80,6 @@ def random_pushes(key: jax.Array, count: int, sim: SimConfig, dtype,
     return Push(time_s=time_s, velocity_m_s=velocity)
 
 
-def slope_gravity(xp, gravity, slope_rad):
-    """Gravity (3,) [m/s^2] as a robot feels it, in the floor's frame, on a floor that descends
-    along +x by `slope_rad` (negative: uphill): `gravity` turned about the y axis by that
-    angle, so (0, 0, -g) becomes g (sin a, 0, -cos a). A batch of slopes (N,) gives (N, 3).
-    `xp` is numpy or jax.numpy (the C engine's replay and the rollout use the same rule)."""
-    cos, sin = xp.cos(slope_rad), xp.sin(slope_rad)
-    return xp.stack([gravity[0] * cos - gravity[2] * sin, gravity[1] + 0.0 * cos,
-                     gravity[0] * sin + gravity[2] * cos], axis=-1)
-
-
 def with_options(mj_model: mujoco.MjModel, sim: SimConfig) -> mujoco.MjModel:
     """A copy of `mj_model` with the timestep, integrator and solver settings of `sim`."""
     mj_model = copy.deepcopy(mj_model)

@@ -198,9 +198,8 @@ def plot_joint_angles(
             if foot_contact is not None:
                 for side, color in ((0, LEFT_FOOT_COLOR), (1, RIGHT_FOOT_COLOR)):
                     for start, stop in _true_runs(foot_contact[:, side]):
-                        axes.axvspan(
-                            times_s[start], span_end_s(stop), color=color, alpha=0.25, linewidth=0
-                        )
+                        axes.axvspan(times_s[start], span_end_s(stop), color=color, alpha=0.25,
+                                     linewidth=0)
             axes.plot(times_s, angles_deg[:, joint], color="black", linewidth=0.9)
             axes.set_ylabel(f"{joint_names[joint]}\n(deg)")
             if num_steps > 1:

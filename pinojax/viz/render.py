@@ -138,6 +138,25 @@ def _body_id(mj_model: mujoco.MjModel, track_body: str | int) -> int:
     return body_id
 
 
+def _body_positions_m(mj_model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray,
+                      body_id: int) -> np.ndarray:
+    """(N, 3) position of body `body_id` [m] at each row of `qpos` (N, nq)."""
+    positions = np.empty((len(qpos), 3))
+    for frame, row in enumerate(qpos):
+        data.qpos[:] = row
+        mujoco.mj_kinematics(mj_model, data)
+        positions[frame] = data.xpos[body_id]
+    return positions
+
+
+def _free_camera(distance_m: float, elevation_deg: float, azimuth_deg: float):
+    """A free camera at that distance [m], elevation and azimuth [deg]; its look-at unset."""
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.distance, camera.elevation, camera.azimuth = distance_m, elevation_deg, azimuth_deg
+    return camera
+
+
 def render_trajectory(
     mj_model: mujoco.MjModel,
     qpos: np.ndarray,
@@ -192,20 +211,10 @@ def render_trajectory(
     indices = frame_indices(qpos.shape[0], timestep_s, fps)
     data = mujoco.MjData(mj_model)
 
-    # Where the tracked body is in each frame
-    body_positions_m = np.empty((len(indices), 3))
-    for frame, index in enumerate(indices):
-        data.qpos[:] = qpos[index]
-        mujoco.mj_kinematics(mj_model, data)
-        body_positions_m[frame] = data.xpos[body_id]
+    body_positions_m = _body_positions_m(mj_model, data, qpos[indices], body_id)
     if lookat_height_m is None:
         lookat_height_m = float(np.median(body_positions_m[:, 2]))
-
-    camera = mujoco.MjvCamera()
-    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.distance = distance_m
-    camera.elevation = elevation_deg
-    camera.azimuth = azimuth_deg
+    camera = _free_camera(distance_m, elevation_deg, azimuth_deg)
 
     # Render, with the offscreen buffer at least as large as the image (restored afterwards)
     frames = np.empty((len(indices), height, width, 3), dtype=np.uint8)

@@ -1,10 +1,9 @@
 """The paper's co-evolution problem (experiment B): genes -> biped body, controller, start.
 
-`CoevolutionProblem` ties together the genome layout, the robot, its morphology edit and the
-walking controller, on the shared robot problem (`pinojax.problems.robot.RobotProblem`: the
-batched MJX rollout, the objectives, the replays and best/'s files): a genome decodes to a
-body (one per-genome edit of the nominal model), a controller and a start, and the history
-gains the gait and morphology columns.
+`CoevolutionProblem` ties the genome layout, the robot, its morphology edit and the walking
+controller to the shared robot problem (`pinojax.problems.robot.RobotProblem`: the batched MJX
+rollout, the objectives, the replays and best/'s files): a genome decodes to a body (one edit
+of the nominal model), a controller and a start; the history gains gait and morphology columns.
 """
 
 from __future__ import annotations
@@ -20,12 +19,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pinojax.engine import gait, morphology, replay, rollout
-from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import cpg_walker
+from pinojax.engine import gait, mjcf, morphology, replay, rollout
+from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
-from pinojax.engine import mjcf
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
@@ -307,9 +305,7 @@ def problem_for(sim: SimConfig, objectives: tuple[str, ...] = ("walk",)) -> Coev
     return _shared(CoevolutionProblem, sim, tuple(objectives))
 
 
-@functools.lru_cache(maxsize=8)
-def _shared(kind: type, sim: SimConfig, objectives: tuple[str, ...]):
-    return kind(sim, objectives)
+_shared = functools.lru_cache(maxsize=8)(lambda kind, sim, objectives: kind(sim, objectives))
 
 
 def make(config) -> CoevolutionProblem:
@@ -319,9 +315,8 @@ def make(config) -> CoevolutionProblem:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PaperBodyProblem(CoevolutionProblem):
-    """The co-evolution's controller and start evolved alone, on the paper's best body
-    (`PAPER_BODY_M`): does that body walk with this controller, and how does it compare with
-    the bodies the co-evolution finds?"""
+    """The co-evolution's controller and start evolved alone on the paper's best body
+    (`PAPER_BODY_M`): does it walk with this controller, against the bodies co-evolved?"""
 
     name = "coevolution_paper_body"
     genome = PAPER_BODY_LAYOUT
