@@ -347,7 +347,7 @@ def _summary_table(rows: list[dict]) -> str:
 
 def _check_experiment_a(run_dir: Path) -> None:
     """A one-line UsageError unless `run_dir` is a run folder of experiment A."""
-    from pinojax.config import RunConfig
+    from pinojax import problems
 
     config = problems.load_config(run_dir)
     if config.problem not in PROBLEMS:

@@ -45,14 +45,26 @@ def test_staged_loop_equals_the_plain_loop_on_smaller_batches(sizes):
     np.testing.assert_array_equal(np.asarray(plain["t"]), np.asarray(lives))
 
 
-def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
+@pytest.fixture
+def simulated_zdt():
+    """ZDT1 registered as a task whose settings are the simulation's (a cheap stand-in for a
+    robot task's command line)."""
+    from pinojax.config import RunConfig
+
+    problems.register("zdt_simulated", "zdt_problem:make", presets=lambda name: {
+        "default": RunConfig(problem=name, objectives=("f1",), sim=SimConfig())})
+    yield "zdt_simulated"
+    problems._REGISTRY.pop("zdt_simulated", None)
+    problems._PRESETS.pop("zdt_simulated", None)
+
+
+def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys, simulated_zdt):
     from pinojax import cli
 
-    flags = ["--problem", "zdt_problem:make", "--objectives", "f1", "--pop", "8",
-             "--no-progress", "--no-compile-cache"]
+    flags = ["--problem", simulated_zdt, "--pop", "8", "--no-progress", "--no-compile-cache"]
     folder = tmp_path / "run"
     assert cli.coevolve_main([*flags, "--generations", "2", "--out", str(folder)]) == 0
-    plugin = ["--problem", "zdt_problem:make"]
+    plugin = ["--problem", simulated_zdt]
     args = cli.parse_coevolve(["--resume", str(folder), *plugin, "--generations", "3",
                                "--compaction", "1"])
     assert cli._resumed_config(args).sim.compaction == 1
@@ -66,7 +78,7 @@ def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys):
     assert cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "3",
                               "--compaction", "1", "--no-progress", "--no-compile-cache"]) == 0
     # config.json says what the run does now (it is what the next resume starts from).
-    saved = problems.load_config(folder, problem="zdt_problem:make")
+    saved = problems.load_config(folder)
     assert (saved.generations, saved.sim.compaction) == (3, 1)
     with pytest.raises(SystemExit):
         cli.coevolve_main(["--resume", str(folder), *plugin, "--generations", "4",
