@@ -1,5 +1,6 @@
-"""The shape of the package: no import cycles, no biped words in the generic modules, and a new
-task that is a new package plus one registry line."""
+"""The shape of the package: no import cycles, generic modules that import neither the engine
+nor a task and name no robot quantity, small modules, and a new task that is a new package plus
+one registry line."""
 
 import ast
 import csv
