@@ -1,4 +1,4 @@
-"""Gradient refinement (`pinojax.refine`) of the committed walkers, before and after.
+"""Gradient refinement (`pinojax.problems.coevolution.refine`) of the committed walkers.
 
     python experiments/refine_walkers.py --seeds 0 1 2 3 --out experiments/results/refine
 
@@ -12,38 +12,46 @@ engine, the refined robot: genome.json, robot.xml, trajectory.npz, replay.json) 
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
+import tyro
 
-from pinojax import refine
+from pinojax import cli
 from pinojax.io import results
+from pinojax.problems.coevolution import refine
 
 WALKERS = Path(__file__).resolve().parent / "results" / "walkers"
 
 
+@dataclasses.dataclass(frozen=True)
+class Args:
+    """Gradient refinement of the committed walkers, before and after."""
+
+    out: Path
+    """Where seed-<k>/ and the summary go."""
+    seeds: tuple[int, ...] = (0, 1, 2, 3)
+    """The walkers to refine (experiments/results/walkers/seed-<k>)."""
+    walkers: Path = WALKERS
+    """The folder of the walkers."""
+    config: Annotated[refine.RefineConfig, tyro.conf.arg(name="")] = refine.RefineConfig()
+    no_report: bool = False
+    """Skip the gradient report."""
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
-    parser.add_argument("--walkers", type=Path, default=WALKERS)
-    parser.add_argument("--steps", type=int, default=refine.RefineConfig.steps)
-    parser.add_argument("--window-s", type=float, default=refine.RefineConfig.window_s)
-    parser.add_argument("--learning-rate", type=float,
-                        default=refine.RefineConfig.learning_rate)
-    parser.add_argument("--no-report", action="store_true", help="skip the gradient report")
-    parser.add_argument("--out", type=Path, required=True)
-    args = parser.parse_args(argv)
-    config = refine.RefineConfig(steps=args.steps, window_s=args.window_s,
-                                 learning_rate=args.learning_rate)
+    args = cli.parse_or_exit(Args, argv, prog="refine_walkers")
+    config = args.config
     summary = args.out / "summary.json"
     earlier = json.loads(summary.read_text()) if summary.is_file() else []
     rows = [r for r in earlier if r["seed"] not in args.seeds]
     for seed in args.seeds:
-        folder, original, sim = refine.load_solution(args.walkers / f"seed-{seed}")
-        problem = refine.coevolution_problem(sim)
+        solution = refine.load_solution(args.walkers / f"seed-{seed}")
+        problem, original = solution.problem(), solution.genome
         out = args.out / f"seed-{seed}"
         out.mkdir(parents=True, exist_ok=True)
         print(f"== seed {seed}", flush=True)
@@ -58,7 +66,7 @@ def main(argv=None) -> int:
         result = refine.refine(problem, np.asarray(original["genes"]), config,
                                log=lambda line: print(line, flush=True))
         (out / "refine.json").write_text(json.dumps(
-            {"config": vars(args) | {"out": str(args.out), "walkers": str(args.walkers)},
+            {"config": dataclasses.asdict(args),
              "start": result["start"],
              "best_step": None if result["best"] is None else result["best"]["step"],
              "history": result["history"]}, indent=1, default=str))

@@ -347,8 +347,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
-    """`python -m pinojax show RUN_DIR`, `python -m pinojax refine PATH` and
-    `python -m pinojax coevolve ...`."""
+    """`python -m pinojax show RUN_DIR`, `python -m pinojax coevolve ...` and the commands the
+    tasks bring (`pinojax.problems.commands`: `python -m pinojax refine PATH`)."""
     argv = sys.argv[1:] if argv is None else argv
     parser = _Parser(prog="pinojax", description="pinojax tools")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -360,15 +360,17 @@ def main(argv=None) -> int:
                       "the run names, to let show load it: a run folder never loads code itself")
     sub.add_parser("coevolve", help="run an evolution (same flags as experiments/coevolve.py)",
                    add_help=False)
-    from pinojax import refine
+    from pinojax import problems
 
-    refine.add_command(sub)
+    tasks = {name: command for name, command in problems.commands().items()
+             if name not in sub.choices}  # the commands the tasks bring (their own flags)
+    for name, command in tasks.items():
+        sub.add_parser(name, help=command.help, add_help=False)
     if argv[:1] == ["coevolve"]:
         return coevolve_main(argv[1:])
+    if argv[:1] and argv[0] in tasks:
+        return problems.run_command(argv[0], argv[1:])
     args = parser.parse_args(argv)
-    if args.command == "refine":
-        return refine.command(args, parser)
-    from pinojax import problems
     from pinojax.io import results
     from pinojax.io.lock import RunFolderLock
 

@@ -11,9 +11,18 @@ benchmark function does not import MuJoCo).
 from __future__ import annotations
 
 import importlib
-from typing import Callable
+from typing import Callable, NamedTuple
 
 from pinojax.problems.base import Problem
+
+
+class Command(NamedTuple):
+    """A command of `python -m pinojax` that a task brings: `main(argv) -> exit status` (or
+    its "module:function", imported only when the command runs) and its one-line help."""
+
+    main: str | Callable
+    help: str
+
 
 _REGISTRY: dict[str, str | Callable] = {
     "coevolution": "pinojax.problems.coevolution:make",
@@ -33,17 +42,45 @@ _PRESETS: dict[str, str | Callable] = {
     "sphere": "pinojax.problems.functions:presets",
     "rastrigin": "pinojax.problems.functions:presets",
 }
+_REFINE = Command("pinojax.problems.coevolution.commands:refine_main",
+                  "refine an evolved robot of the co-evolution by gradient ascent through the "
+                  "MJX episode, checked by C-engine replays (flags: pinojax refine --help)")
+#: The commands of `python -m pinojax` that tasks bring: {task: {command name: Command}}.
+_COMMANDS: dict[str, dict[str, Command]] = {
+    "coevolution": {"refine": _REFINE},
+    "coevolution_paper_body": {"refine": _REFINE},
+}
 
 
 def register(name: str, factory: str | Callable,
-             presets: str | Callable | None = None) -> None:
+             presets: str | Callable | None = None,
+             commands: dict[str, Command] | None = None) -> None:
     """Register `factory(config: RunConfig) -> Problem` under `name` (or "module:function",
     imported when the problem is first made) and, if given, its run configs:
     `presets(name) -> {preset name: RunConfig}` (or "module:function"), which `--preset`
-    then picks from instead of `pinojax.config.PRESETS`."""
+    then picks from instead of `pinojax.config.PRESETS`, and the commands of
+    `python -m pinojax` it brings ({command name: `Command`})."""
     _REGISTRY[name] = factory
     if presets is not None:
         _PRESETS[name] = presets
+    if commands:
+        known = {c: command for named in _COMMANDS.values() for c, command in named.items()}
+        clash = [c for c, command in commands.items() if known.get(c, command) != command]
+        if clash:
+            raise ValueError(f"another task registers a different command {clash[0]!r}")
+        _COMMANDS[name] = dict(commands)
+
+
+def commands() -> dict[str, Command]:
+    """Every registered task's commands, by name (tasks that share a command, as the two
+    co-evolution tasks share `refine`, register the same one)."""
+    return {name: command for named in _COMMANDS.values() for name, command in named.items()}
+
+
+def run_command(name: str, argv: list[str]) -> int:
+    """Run the task command `name` (one of `commands()`) on the flags `argv`."""
+    main = commands()[name].main
+    return (_load(main) if isinstance(main, str) else main)(argv)
 
 
 def names() -> tuple[str, ...]:
@@ -85,4 +122,5 @@ def make(config) -> Problem:
     return _factory(config.problem)(config)
 
 
-__all__ = ["Problem", "make", "names", "presets", "register"]
+__all__ = ["Command", "Problem", "commands", "make", "names", "presets", "register",
+           "run_command"]

@@ -17,24 +17,24 @@ reverse-differentiable), never ended early.
 
 The gradient is taken with `jax.grad` through the episode, truncated: the state entering each
 window of `window_s` after the first is a constant (`lax.stop_gradient`), so a gene is
-credited with what it does within a window, not with how it changed every later state. Each control step is
-rematerialized (`jax.checkpoint`) to keep the memory of the backward pass to one state per
-step. The genes move by Adam (optax), the gradient clipped to a global norm, the genes
+credited with what it does within a window, not with how it changed every later state. Each
+control step is rematerialized (`jax.checkpoint`) to keep the memory of the backward pass
+to one state per step. The genes move by Adam (optax), the gradient clipped to a global norm, the genes
 clipped to [0, 1]; by default the controller's genes only (`morphology=True` adds the link
 lengths). A step after which the surrogate falls more than `backtrack` below the best so far
 (the gait overshoots into a fall: the surrogate is smooth within a walk, not across the
 cliff where it falls) is undone, at half the learning rate.
 
-Every `replay_every` steps the current genome is replayed in the C engine (float64, on the
-robot.xml it makes): only a genome that still walks the whole episode there and walks farther
-than the original counts, and the best such one is written out. When none does, `refine`
-says so and writes nothing, and the gradient report (`gradient_report`: the norm and the
+Every `replay_every` steps the best genome so far (by the surrogate) is replayed in the C
+engine (float64, on the robot.xml it makes): only a genome that still walks the whole episode
+there and walks farther than the original counts, and the best such one is what `refine`
+returns. When none does, the command (`python -m pinojax refine`, `commands.refine_main`)
+says so and writes no robot, and the gradient report (`gradient_report`: the norm and the
 spread of the gradient against the window) shows why.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import json
@@ -48,8 +48,10 @@ import mujoco
 import numpy as np
 import optax
 
-from pinojax import gait, objectives, replay
+from pinojax import gait, objectives
 from pinojax.io import mjcf
+from pinojax.problems.coevolution.problem import (LAYOUT, PAPER_BODY_LAYOUT,
+                                                  PaperBodyProblem, problem_for)
 from pinojax.sim_config import SimConfig
 
 
@@ -87,14 +89,45 @@ class RefineConfig:
 
 # -- the solution to refine ----------------------------------------------------------------------
 
-def load_solution(path) -> tuple[Path, dict, SimConfig]:
-    """(folder, genome.json, simulation setting) of an evolved robot: `path` is a folder with
-    genome.json and robot.xml (best/, seeds/seed-k/, a committed walker) or a run folder (its
-    best/). The simulation setting is the one robot.xml records (the default one if it records
-    none, as the robots exported before the settings were recorded)."""
+#: The tasks whose robots refine moves, by their registered names, and their genomes.
+TASKS = {"coevolution": LAYOUT, "coevolution_paper_body": PAPER_BODY_LAYOUT}
+
+
+@dataclasses.dataclass(frozen=True)
+class Solution:
+    """An evolved robot to refine: its folder (genome.json and robot.xml), genome.json, the
+    simulation setting robot.xml records and the task that evolved it (a name of `TASKS`)."""
+
+    folder: Path
+    genome: dict
+    sim: SimConfig
+    task: str
+
+    def problem(self, sim: SimConfig | None = None):
+        """The task's problem under `sim` (default: the robot's own setting), shared."""
+        return task_problem(self.task, self.sim if sim is None else sim)
+
+
+def task_problem(task: str, sim: SimConfig):
+    """The problem of the task `task` (a name of `TASKS`) under `sim`, scored by `walk`."""
+    return problem_for(sim) if task == "coevolution" else _paper_body_problem(sim)
+
+
+@functools.lru_cache(maxsize=4)
+def _paper_body_problem(sim: SimConfig) -> PaperBodyProblem:
+    return PaperBodyProblem(sim)
+
+
+def load_solution(path) -> Solution:
+    """The evolved robot in `path`: a folder with genome.json and robot.xml (best/,
+    seeds/seed-k/, a committed walker) or a run folder (its best/). The simulation setting is
+    the one robot.xml records (the default one if it records none, as the robots exported
+    before the settings were recorded). A one-line ValueError for a folder without one, or a
+    robot of a task refine does not know (`TASKS`)."""
     folder = Path(path)
-    if (folder / "config.json").is_file() and (folder / "best").is_dir():
-        folder = folder / "best"
+    run = folder if (folder / "config.json").is_file() and (folder / "best").is_dir() else None
+    if run is not None:
+        folder = run / "best"
     genome, xml = folder / "genome.json", folder / "robot.xml"
     if not (genome.is_file() and xml.is_file()):
         raise ValueError(f"{path} holds no evolved robot (genome.json and robot.xml)")
@@ -103,18 +136,43 @@ def load_solution(path) -> tuple[Path, dict, SimConfig]:
         np.asarray(best["genes"], float)
     except (ValueError, KeyError, TypeError) as error:
         raise ValueError(f"{genome} is not a readable genome ({error})") from None
+    task = _task_of_run(run) if run is not None else _task_of_genome(best)
+    if task not in TASKS:
+        raise ValueError(f"refine is for the biped co-evolution ({', '.join(TASKS)}): {path} "
+                         f"holds {'a robot of ' + task if task else 'no biped genome'}")
     model = mjcf.load_model(xml)
     try:
         sim = mjcf.read_settings(model)
     except KeyError:  # an MJCF written before the settings were recorded in it
         sim = SimConfig()
-    return folder, best, sim
+    return Solution(folder, best, sim, task)
 
 
-def coevolution_problem(sim: SimConfig):
-    from pinojax.problems import coevolution
+def _task_of_run(run: Path) -> str:
+    """The task a run folder's config.json names ("" if it names none)."""
+    try:
+        problem = json.loads((run / "config.json").read_text())["config"]["problem"]
+    except (ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"{run / 'config.json'} is not a readable run config ({error})") \
+            from None
+    return str(problem)
 
-    return coevolution.problem_for(sim)
+
+def _task_of_genome(genome: dict) -> str:
+    """The task of a genome.json outside a run: the one of `TASKS` whose genome has its
+    number of genes and decodes them to what it records ("" if none does)."""
+    genes = np.asarray(genome["genes"], float)
+    decoded = genome.get("decoded")
+    for task, layout in TASKS.items():
+        if genes.shape != (layout.size,):
+            continue
+        if not isinstance(decoded, dict):  # written before genome.json recorded it
+            return task
+        mine = layout.to_dict(genes)
+        if all(k in decoded and np.allclose(np.asarray(decoded[k], float), v, rtol=1e-5,
+                                            atol=1e-7) for k, v in mine.items()):
+            return task
+    return ""
 
 
 def gene_mask(problem, morphology: bool) -> np.ndarray:
@@ -172,7 +230,7 @@ def _control_steps(sim: SimConfig, seconds: float) -> int:
     return max(1, int(round(seconds / sim.control_dt_s)))
 
 
-# -- the C engine's verdict --------------------------------------------------------------------------
+# -- the C engine's verdict -------------------------------------------------------------------
 
 def native_walk(problem, genes) -> dict:
     """The genome (G,) replayed in the C engine (float64) on the robot.xml it makes: forward
@@ -191,7 +249,7 @@ def native_walk(problem, genes) -> dict:
             "walk_distance": float(walk_distance)}
 
 
-# -- refine ------------------------------------------------------------------------------------------
+# -- refine ------------------------------------------------------------------------------------
 
 def refine(problem, genes, config: RefineConfig = RefineConfig(), *, log=print) -> dict:
     """Gradient ascent on J from `genes` (G,). Returns {"history": rows (one per step: J, the
@@ -293,77 +351,3 @@ def write_refined(folder: Path, problem, result: dict, original: dict) -> dict:
     written = problem.write_solution(folder, genes, fitness, seed=original.get("seed", 0))
     (folder / "replay.json").write_text(json.dumps({"native": best["native"]}, indent=1))
     return written
-
-
-# -- the command line ------------------------------------------------------------------------
-
-def add_command(sub) -> None:
-    """The `refine` subcommand of `python -m pinojax` (`sub`: its subparsers)."""
-    refine = sub.add_parser("refine", help="refine an evolved biped by gradient ascent through "
-                            "the MJX episode (optax), checked by C-engine replays")
-    refine.add_argument("path", type=Path, help="a run folder (its best/) or a folder with "
-                        "genome.json and robot.xml")
-    defaults = RefineConfig()
-    refine.add_argument("--steps", type=int, default=defaults.steps)
-    refine.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
-                        help="Adam's learning rate, gene units per step")
-    refine.add_argument("--window-s", type=float, default=defaults.window_s,
-                        help="truncation window of the gradient [s]")
-    refine.add_argument("--clip-norm", type=float, default=defaults.clip_norm)
-    refine.add_argument("--replay-every", type=int, default=defaults.replay_every,
-                        help="steps between C-engine replays")
-    refine.add_argument("--backtrack", type=float, default=defaults.backtrack,
-                        help="undo a step whose surrogate falls this fraction below the best")
-    refine.add_argument("--morphology", action="store_true",
-                        help="refine the link lengths too")
-    refine.add_argument("--gradient-report", action="store_true",
-                        help="first measure the gradient against the window (gradient.json)")
-    refine.add_argument("--out", type=Path, default=None,
-                        help="where the refined robot goes (default: PATH/refined, or "
-                        "RUN/refined for a run folder)")
-
-
-def command(args, parser) -> int:
-    """`python -m pinojax refine PATH` (`args` parsed by `add_command`'s parser; `parser`
-    exits with a one-line error): refine, write, and say what came of it."""
-    from pinojax.io.lock import RunFolderLock
-
-    try:
-        config = RefineConfig(
-            steps=args.steps, learning_rate=args.learning_rate, window_s=args.window_s,
-            clip_norm=args.clip_norm, morphology=args.morphology,
-            replay_every=args.replay_every, backtrack=args.backtrack)
-        folder, original, sim = load_solution(args.path)
-        run_dir = folder.parent if folder.name == "best" else None
-        out = args.out or ((run_dir or folder) / "refined")
-        lock = RunFolderLock(run_dir) if run_dir is not None else contextlib.nullcontext()
-        with lock:
-            problem = coevolution_problem(sim)
-            out.mkdir(parents=True, exist_ok=True)
-            if args.gradient_report:
-                rows = gradient_report(problem, np.asarray(original["genes"]))
-                (out / "gradient.json").write_text(json.dumps(rows, indent=1))
-                for row in rows:
-                    print(f"window {row['window_s']:5.2f} s: |grad| {row['grad_norm_mean']:.3g}"
-                          f" +- {row['grad_norm_std']:.3g}, direction spread "
-                          f"{row['direction_spread']:.3f}")
-            result = refine(problem, np.asarray(original["genes"]), config, log=print)
-            (out / "refine.json").write_text(json.dumps(
-                {"config": dataclasses.asdict(config), "start": result["start"],
-                 "best_step": None if result["best"] is None else result["best"]["step"],
-                 "history": result["history"]}, indent=1))
-            if result["best"] is None:
-                print(f"refine: no refined genome walked farther than the original in the C "
-                      f"engine ({result['start']['forward_m']:.3f} m); nothing written but "
-                      f"{out / 'refine.json'}")
-                return 1
-            write_refined(out, problem, result, original)
-            native = result["best"]["native"]
-            print(f"refined (step {result['best']['step']}): the C engine walks "
-                  f"{native['forward_m']:.3f} m in {native['time_alive_s']:.2f} s (was "
-                  f"{result['start']['forward_m']:.3f} m); robot in {out}")
-    except (ValueError, OSError) as error:
-        parser.exit(2, f"pinojax: error: {error}\n")
-    except KeyboardInterrupt:
-        parser.exit(130, "pinojax: interrupted\n")
-    return 0
