@@ -24,7 +24,7 @@
 #           (resume with RESUME_EQ10).
 # detcost   the benchmark at population 100 without and with --xla_gpu_deterministic_ops
 #           (no C engine): what the flag costs;
-# batch     experiments/batch_sensitivity.py: the committed walkers scored alone, in batches of
+# batch     experiments/perf/batch_sensitivity.py: the committed walkers scored alone, in batches of
 #           8, 100 and 1000 and as recorded, float32, without and with the deterministic flag;
 # together  five runs at once, sharing the GPU, each until $STOP_AT seconds: the GA at
 #           population 100 for 300 generations (`ga`), and experiment C's calculations 1
@@ -43,7 +43,7 @@
 #           (the speed goal's baseline);
 # islands   until $STOP_AT, three runs at once for the time to the first walker: --pop 100,
 #           --seeds 8 and --islands 8, packed into pop100.tgz, seeds8.tgz, islands8.tgz.
-# profile   experiments/profile_step.py at population 100 and 16384: kernels per physics step
+# profile   experiments/perf/profile_step.py at population 100 and 16384: kernels per physics step
 #           and kernel time by stage (profile_100.json with its trace, profile_16384.json);
 # native    the benchmark at population 100 and 1000 with the C engine on all host cores (the
 #           speed goal's baseline);
@@ -63,7 +63,7 @@
 #           is larger than one call may carry) in /tmp/warp_parts, where they wait on a warm
 #           machine for the next call;
 # warp      once every part is there (warp.tar.xz.sha256 lists them), install warp-lang into
-#           /tmp/site and run experiments/warp_step.py at 100, 1000 and 16384 robots: MJX's JAX
+#           /tmp/site and run experiments/perf/warp_step.py at 100, 1000 and 16384 robots: MJX's JAX
 #           and Warp implementations and the C engine on the same steps (warp_step.json).
 set -u
 out=${1:?usage: perf_suite.sh OUT_DIR PART... (see the top of this file)}
@@ -80,7 +80,7 @@ echo "host: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)
 bench() {  # name, then benchmark.py flags
   local name=$1; shift
   echo "== benchmark: $name $*"
-  timeout 360 $py experiments/benchmark.py --episode-s 1.0 --repeats 2 \
+  timeout 360 $py experiments/perf/benchmark.py --episode-s 1.0 --repeats 2 \
     --json "$out/bench_$name.json" "$@"
 }
 
@@ -153,7 +153,7 @@ for part in "$@"; do
       for flags in "$parallel" --xla_gpu_autotune_level=0 --xla_gpu_enable_triton_gemm=false ""; do
         name=${flags:-default}; name=${name#--xla_gpu_}; name=${name%%=*}
         echo "== compile time: ${flags:-default flags}"
-        XLA_FLAGS=$flags timeout 240 $py experiments/compile_time.py --pop 100 \
+        XLA_FLAGS=$flags timeout 240 $py experiments/perf/compile_time.py --pop 100 \
           --json "$out/compile_$name.json"
       done
       ;;
@@ -177,10 +177,10 @@ for part in "$@"; do
       XLA_FLAGS=--xla_gpu_deterministic_ops=true bench deterministic --sizes 100 --no-native
       ;;
     batch)
-      timeout 300 $py experiments/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
+      timeout 300 $py experiments/perf/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
         --json "$out/batch_float32.json"
       XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 300 $py \
-        experiments/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
+        experiments/perf/batch_sensitivity.py --batch-sizes 1 8 100 1000 \
         --json "$out/batch_float32_deterministic.json"
       ;;
     together)
@@ -199,7 +199,7 @@ for part in "$@"; do
     pino) pino_run ;;
     levers)
       falls=(--episode-s 5.0 --fall-clearance-m 0.001 --stall-time-s 0.5 --no-native
-             --population experiments/results/cpu-2026-12-17/first_walker/pop100_s1)
+             --population experiments/results/B-walking/first_walker/pop100_s1)
       bench evolved_c0 --sizes 1000,3200 "${falls[@]}" --compaction 0
       bench evolved_c2 --sizes 1000,3200 "${falls[@]}" --compaction 2
       bench native100 --sizes 100
@@ -209,15 +209,15 @@ for part in "$@"; do
       together_run seeds8 --no-render --pop 100 --seeds 8 &
       together_run islands8 --no-render --pop 100 --islands 8 &
       wait
-      $py experiments/first_walker.py /tmp/pop100_run="$out/pop100.log" \
+      $py experiments/analysis/first_walker.py /tmp/pop100_run="$out/pop100.log" \
         /tmp/seeds8_run="$out/seeds8.log" /tmp/islands8_run="$out/islands8.log"
       ;;
     profile)
       echo "== profile: population 100"
-      timeout 300 $py experiments/profile_step.py --pop 100 --episode-s 0.2 \
+      timeout 300 $py experiments/perf/profile_step.py --pop 100 --episode-s 0.2 \
         --json "$out/profile_100.json" --trace-dir "$out/trace_100"
       echo "== profile: population 16384"
-      timeout 300 $py experiments/profile_step.py --pop 16384 --episode-s 0.2 \
+      timeout 300 $py experiments/perf/profile_step.py --pop 16384 --episode-s 0.2 \
         --json "$out/profile_16384.json"
       ;;
     native) bench native --sizes 100,1000 ;;
@@ -237,7 +237,7 @@ for part in "$@"; do
         # traced: the XLA cache warm, the stored trace removed (what a warm compile cost before
         # pinojax.program_cache)
         [ $name = traced ] && rm -rf /tmp/xla_cold/pinojax-programs
-        timeout 240 $py experiments/compile_time.py --pop 100 --cache /tmp/xla_cold $passes \
+        timeout 240 $py experiments/perf/compile_time.py --pop 100 --cache /tmp/xla_cold $passes \
           --json "$out/compile_cache_$name.json"
       done
       ;;
@@ -249,7 +249,7 @@ for part in "$@"; do
     warp)
       if (cd /tmp/warp_parts 2>/dev/null && sha256sum -c --quiet warp.tar.xz.sha256); then
         cat /tmp/warp_parts/warp.tar.xz.[0-9]* | xz -d | tar x -C /tmp/site
-        timeout 420 $py experiments/warp_step.py --sizes 100,1000,16384 --steps 1000 \
+        timeout 420 $py experiments/perf/warp_step.py --sizes 100,1000,16384 --steps 1000 \
           --json "$out/warp_step.json"
       else
         echo "warp: not every part of warp-lang is on this machine; skipped"

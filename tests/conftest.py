@@ -117,8 +117,11 @@ def nominal_mjx(biped):
 
 
 def load_experiment(name: str):
-    """The script experiments/<name>.py imported as the module `experiments_<name>`."""
-    path = pathlib.Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
+    """The script experiments/<name>.py, experiments/analysis/<name>.py or
+    experiments/perf/<name>.py imported as the module `experiments_<name>`."""
+    root = pathlib.Path(__file__).resolve().parents[1] / "experiments"
+    path = next(folder / f"{name}.py" for folder in (root, root / "analysis", root / "perf")
+                if (folder / f"{name}.py").is_file())
     spec = importlib.util.spec_from_file_location(f"experiments_{name}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses look their module up here

@@ -1,4 +1,4 @@
-"""Smoke test of experiments/benchmark.py: the tiniest run writes positive numbers to JSON.
+"""Smoke test of experiments/perf/benchmark.py: the tiniest run writes positive numbers to JSON.
 
 It compiles its own rollout (population 2, 20 steps; about 25 s on a 2-core CPU, most of it
 compiling) and shares no compiled program with other tests.

@@ -32,7 +32,7 @@ def _random_search(problem, evaluations, seed=0):
 
 # The quality each strategy reaches on the 10-D sphere in 100 generations of 32 (3200
 # evaluations), in every one of 4 seeds; uniform random search's best of 3200 is 10-60
-# (15.1 for the draw of experiments/optimizers.py --functions, in float32).
+# (15.1 for the draw of experiments/analysis/optimizers.py --functions, in float32).
 # OpenAI-ES keeps its sigma (0.1 of the gene box, about 1 in x) and so stops near f = 1;
 # PGPE's per-gene sigma shrinks slowly from it; SNES and CMA-ES adapt theirs and converge.
 SPHERE = {"es": 3.0, "openai_es": 3.0, "pgpe": 1.0, "snes": 1e-3, "cma_es": 1e-3}
