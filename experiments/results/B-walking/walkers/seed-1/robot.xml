@@ -1,6 +1,6 @@
 <mujoco model="biped10_evolved">
 <compiler angle="radian" autolimits="true"/>
-<option timestep="0.001" integrator="Euler" cone="pyramidal"/>
+<option timestep="0.001" integrator="Euler" cone="pyramidal" iterations="1" ls_iterations="4" />
 <default>
 <joint armature="0.002" damping="0.01" limited="true"/>
 <geom contype="0" conaffinity="0" condim="3"/>
