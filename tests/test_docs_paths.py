@@ -1,0 +1,41 @@
+"""Every file or folder that the README and the experiment pages name exists."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = sorted([ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("experiments/*.md"),
+                *ROOT.glob("experiments/log/*.md"), ROOT / "experiments" / "results" / "README.md"])
+
+#: A path from the repository's root, or from experiments/ to its results.
+NAMED = re.compile(r"(?<![\w./-])((?:experiments|pinojax|tests|notebooks|scripts|docs)/[\w./+-]*"
+                   r"|results/(?:A-pino|B-walking|C-fronts|robust|optimizers|refine|perf)"
+                   r"(?:/[\w./+-]*)?)")
+
+
+def named_paths(text: str) -> set[str]:
+    """The repository paths written in `text`, without trailing punctuation; a path written
+    with a placeholder (`seed-<k>`, `*.json`) or wrapped across lines is not one."""
+    found = set()
+    for match in NAMED.finditer(text):
+        end = text[match.end():match.end() + 1]
+        if end and end in "<*{$":
+            continue
+        found.add(match.group(1).rstrip(".,:;").split("::")[0])
+    return found
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_path_a_page_names_exists(page):
+    missing = sorted(path for path in named_paths(page.read_text())
+                     if not (ROOT / path).exists()
+                     and not (ROOT / "experiments" / path).exists())
+    assert not missing, f"{page.relative_to(ROOT)} names paths that do not exist: {missing}"
+
+
+def test_a_missing_path_is_found():
+    assert named_paths("see experiments/results/B-walking/nowhere/, and tests/x.py::t.") == {
+        "experiments/results/B-walking/nowhere/", "tests/x.py"}
+    assert named_paths("each seed-k in experiments/results/A-pino/seeds/seed-<k>/") == set()
