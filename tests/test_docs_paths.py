@@ -1,5 +1,6 @@
 """Every file or folder that the README and the experiment pages name exists."""
 
+import json
 import re
 from pathlib import Path
 
@@ -39,3 +40,21 @@ def test_a_missing_path_is_found():
     assert named_paths("see experiments/results/B-walking/nowhere/, and tests/x.py::t.") == {
         "experiments/results/B-walking/nowhere/", "tests/x.py"}
     assert named_paths("each seed-k in experiments/results/A-pino/seeds/seed-<k>/") == set()
+
+
+def test_the_results_index_lists_every_folder_and_each_run_says_how_it_was_made():
+    results = ROOT / "experiments" / "results"
+    rows = {}
+    for line in (results / "README.md").read_text().splitlines():
+        match = re.match(r"\| \[([\w./-]+)/\]", line)
+        if match:
+            rows[match.group(1)] = line
+    runs = sorted(str(p.relative_to(results)) for p in results.glob("*/*") if p.is_dir())
+    assert sorted(rows) == runs
+    for run in runs:
+        made = json.loads((results / run / "run.json").read_text())
+        assert {"command", "commit", "machine", "date"} <= set(made), run
+        for folder in (results / run).rglob("*"):
+            if folder.is_dir():
+                assert f"`{folder.relative_to(results / run)}/`" in rows[run], folder
+    assert not [p for p in results.rglob("*") if p.suffix in {".py", ".sh"}]
