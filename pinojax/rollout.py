@@ -268,7 +268,8 @@ class Episode:
     def step(self, model: mjx.Model, params, carry: _Carry) -> _Carry:
         """One controller update and `sim.control_every` physics steps, metrics included."""
         layout, sim = self.layout, self.sim
-        # The named scopes label this step's kernels in a profile (experiments/perf/profile_step.py).
+        # The named scopes label this step's kernels in a profile
+        # (experiments/perf/profile_step.py).
         data = carry.data
         with jax.named_scope("push"):
             due = ~carry.pushed & (data.time >= carry.push.time_s)

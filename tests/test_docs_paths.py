@@ -58,3 +58,15 @@ def test_the_results_index_lists_every_folder_and_each_run_says_how_it_was_made(
             if folder.is_dir():
                 assert f"`{folder.relative_to(results / run)}/`" in rows[run], folder
     assert not [p for p in results.rglob("*") if p.suffix in {".py", ".sh"}]
+
+
+def test_the_readme_is_short_and_its_test_command_is_what_ci_runs():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.encode()) <= 12_000
+    assert len(re.findall(r"\b20\d\d-\d\d-\d\d\b", readme)) <= 2
+    blocks = re.findall(r"```bash\n(.*?)\n```", readme, re.S)
+    ci = (ROOT / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert blocks[1] == ci
+    assert blocks[0].endswith("experiments/coevolve.py --preset quick --out runs/quick")
+    for experiment in "ABC":
+        assert re.search(rf"^\| {experiment} \| .*`python experiments/\w+\.py ", readme, re.M)

@@ -9,7 +9,8 @@ import pytest
 
 from pinojax import cli, refine
 
-WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "B-walking" / "walkers" / "seed-0"
+WALKER = (Path(__file__).resolve().parents[1] / "experiments" / "results" / "B-walking" / "walkers"
+          / "seed-0")
 STEPS = 100  # control steps of 1 ms (two 50-ms chunks); the program is the same for any length
 
 

@@ -11,7 +11,8 @@ from pinojax.robots import BIPED10
 from pinojax.rollout import Push
 from pinojax.sim_config import SimConfig
 
-WALKER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "B-walking" / "walkers" / "seed-0"
+WALKER = (Path(__file__).resolve().parents[1] / "experiments" / "results" / "B-walking" / "walkers"
+          / "seed-0")
 
 
 @pytest.mark.parametrize("axis", [0, 1])

@@ -15,7 +15,8 @@ from pinojax.io import results
 from pinojax.problems.coevolution import replay_genome, show
 from pinojax.sim_config import SimConfig
 
-WALKER = pathlib.Path(__file__).resolve().parents[1] / "experiments/results/B-walking/walkers/seed-0"
+WALKER = (pathlib.Path(__file__).resolve().parents[1]
+          / "experiments/results/B-walking/walkers/seed-0")
 
 MJX_FLOAT32 = """
 import json, sys
