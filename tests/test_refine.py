@@ -16,7 +16,7 @@ from pinojax import cli, problems
 from pinojax.problems.coevolution import refine
 
 RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results"
-WALKER = RESULTS / "walkers" / "seed-0"
+WALKER = RESULTS / "B-walking" / "walkers" / "seed-0"
 #: Control steps of 1 ms: one 50-ms chunk, so the C engine's episode is exactly as long. The
 #: program is the same for any length; a short one makes each gradient cheap.
 STEPS = 50
@@ -173,8 +173,8 @@ def test_refine_of_a_folder_without_a_robot_is_a_one_line_error(capsys, tmp_path
 
 
 @pytest.mark.parametrize("path, names", [
-    (RESULTS / "pino" / "seed-0", "holds no biped genome"),
-    (RESULTS / "cpu-2026-12-18" / "pino_s4", "holds a robot of pino_controller"),
+    (RESULTS / "A-pino" / "seeds" / "seed-0", "holds no biped genome"),
+    (RESULTS / "A-pino" / "s4", "holds a robot of pino_controller"),
 ])
 def test_refine_of_another_task_s_robot_is_a_one_line_error(path, names, capsys):
     with pytest.raises(SystemExit) as exit_:
@@ -185,7 +185,7 @@ def test_refine_of_another_task_s_robot_is_a_one_line_error(path, names, capsys)
 
 
 def test_a_paper_body_robot_is_refined_as_its_own_task():
-    folder = RESULTS / "cpu-2026-12-20" / "robust" / "paper_body" / "seed-0"
+    folder = RESULTS / "robust" / "paper_body" / "seed-0"
     assert refine.load_solution(folder).task == "coevolution_paper_body"
     assert isinstance(refine.task_problem("coevolution_paper_body", refine.SimConfig()),
                       refine.PaperBodyProblem)
