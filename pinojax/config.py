@@ -32,6 +32,7 @@ ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es"
 #: The evolution strategies among them, and those that draw antithetic pairs (even P).
 STRATEGIES = ALGORITHMS[3:]
 ANTITHETIC_STRATEGIES = ("es", "openai_es", "pgpe")
+VEGA_MATINGS = ("shuffled", "blocks")
 
 
 @jax.tree_util.register_dataclass
@@ -63,6 +64,13 @@ class GAConfig:
     archive_size: int = dataclasses.field(default=0, metadata=dict(static=True))
     """vega: most non-dominated genomes kept and copied into the next population, the ones of
     largest crowding distance when the front is larger; 0: three quarters of the population."""
+    vega_mating: str = dataclasses.field(default="shuffled", metadata=dict(static=True))
+    """vega: how the mating pool, one share a objective each drawn by roulette on its own
+    objective, is paired. shuffled: the shares are shuffled together before pairing (Schaffer
+    1985), so every child's parents come from any share in proportion; blocks: each share is
+    paired within itself, in order (the reading before this setting existed: with the archive
+    in the first rows of the next population, every child that is kept comes from the last
+    objective's share)."""
     reevaluate_elites: bool = dataclasses.field(default=False, metadata=dict(static=True))
     """Score elites (and archive members) anew each generation instead of keeping the fitness
     they were chosen with (in float32 it moves with the batch, and with the pushes)."""
@@ -98,6 +106,9 @@ class GAConfig:
         if not (isinstance(self.algorithm, str) and self.algorithm.isidentifier()):
             raise ValueError(f"unknown algorithm {self.algorithm!r}; choose one of "
                              f"{', '.join(ALGORITHMS)}")  # (others: pinojax.ga.algorithms)
+        if self.vega_mating not in VEGA_MATINGS:
+            raise ValueError(f"unknown vega mating {self.vega_mating!r}; choose one of "
+                             f"{', '.join(VEGA_MATINGS)}")
         if self.migrate_every and self.algorithm != "ga":
             raise ValueError(f"islands (--migrate-every) need --algorithm ga, not "
                              f"{self.algorithm}: a migrant is the best genome by one objective")
@@ -179,6 +190,8 @@ class RunConfig:
         known = {f.name for f in dataclasses.fields(SimConfig)}
         if sim is not None:
             sim = SimConfig(**{k: v for k, v in sim.items() if k in known})
+        if ga.get("algorithm") == "vega":  # (folders saved before the choice paired blocks)
+            ga.setdefault("vega_mating", "blocks")
         return RunConfig(ga=GAConfig(**ga), sim=sim, **d)
 
     @staticmethod
@@ -214,6 +227,8 @@ class RunConfig:
         if self.ga.algorithm != "ga":  # (folders of the GA alone predate the choice)
             out["algorithm"] = self.ga.algorithm
             out["archive_size"] = self.ga.archive_size
+        if self.ga.algorithm == "vega" and self.ga.vega_mating != "blocks":
+            out["vega_mating"] = self.ga.vega_mating  # (absent: folders that predate it)
         if self.ga.migrate_every:
             out["migrate_every"] = self.ga.migrate_every
         if self.ga.algorithm in STRATEGIES:

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from pinojax.config import GAConfig
+from pinojax.config import GAConfig, RunConfig
 from pinojax.ga import (
     blx_alpha,
     crowding_distance,
@@ -25,6 +25,7 @@ from pinojax.ga import (
     selection,
     vega_select,
 )
+from pinojax.ga.algorithms import vega_parents
 
 CHI_SQUARE_999 = {1: 10.83, 2: 13.82, 3: 16.27, 4: 18.47}  # 0.999 quantiles by degrees of freedom
 
@@ -302,6 +303,32 @@ def test_vega_select_blocks_use_their_own_objective():
     assert set(indices[:1000]) == {0, 1} and set(indices[1000:2000]) == {2}
     assert set(indices[2000:]) == {3, 4}
     assert np.sum(indices[:1000] == 1) > np.sum(indices[:1000] == 0)
+
+
+def test_vega_parents_shuffle_the_shares_together_or_pair_them_in_blocks():
+    # Roulette draws row 0 alone on objective 0 and row 1 alone on objective 1.
+    objectives = jnp.array([[1.0, -jnp.inf], [-jnp.inf, 1.0], [-jnp.inf, -jnp.inf]])
+    pairs = 400
+    blocks = np.asarray(vega_parents(jax.random.key(3), objectives, pairs, "blocks"))
+    shuffled = np.asarray(vega_parents(jax.random.key(4), objectives, pairs, "shuffled"))
+    assert blocks.shape == shuffled.shape == (pairs, 2)
+    assert np.all(blocks[:pairs // 2] == 0) and np.all(blocks[pairs // 2:] == 1)
+    # The shares shuffled together: as many draws of each, pairs across them.
+    assert np.sum(shuffled == 0) == np.sum(shuffled == 1) == pairs
+    kept = shuffled[3 * pairs // 4:]  # the children kept beside a full archive
+    assert 0.3 < np.mean(kept == 0) < 0.7
+    assert np.any(shuffled[:, 0] != shuffled[:, 1])
+
+
+def test_vega_runs_saved_before_the_mating_setting_resume_with_blocks():
+    config = RunConfig(ga=GAConfig(population_size=8, algorithm="vega"), sim=None,
+                       problem="sphere", objectives=("f1", "f2"))
+    saved = config.to_dict()
+    del saved["ga"]["vega_mating"]
+    assert RunConfig.from_dict(saved).ga.vega_mating == "blocks"
+    assert RunConfig.from_dict(config.to_dict()).ga.vega_mating == "shuffled"
+    with pytest.raises(ValueError, match="unknown vega mating 'pairs'"):
+        GAConfig(vega_mating="pairs")
 
 
 def test_ga_does_not_import_mujoco():

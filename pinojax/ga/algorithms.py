@@ -3,9 +3,10 @@
     ga     the paper's GA (section 4.2): elitism on the first objective, parents drawn by the
            selection scheme (`GAConfig.selection`), BLX-alpha crossover, Gaussian mutation.
     vega   the paper's multi-objective method (section 6): VEGA selection (the mating pool split
-           into one share per objective, each drawn by roulette on its own objective) with
-           Pareto preservation: an archive of the non-dominated genomes found so far, at most
-           `GAConfig.archive_size`, copied into every next population (its first rows).
+           into one share per objective, each drawn by roulette on its own objective, the
+           shares shuffled together before pairing unless `GAConfig.vega_mating` is blocks)
+           with Pareto preservation: an archive of the non-dominated genomes found so far, at
+           most `GAConfig.archive_size`, copied into every next population (its first rows).
     nsga2  NSGA-II (Deb et al. 2002) on the same genome and operators: of the parents and their
            children the best P by non-dominated rank, then crowding distance, survive as the
            next parents; each child's parents win a binary tournament on (rank, crowding).
@@ -131,6 +132,22 @@ def pareto_archive(genomes: jax.Array, fitness: jax.Array, size: int):
     return genomes[order], jnp.where(kept[:, None], fitness[order], -jnp.inf)
 
 
+def vega_parents(key: jax.Array, fitness: jax.Array, num_pairs: int, mating: str) -> jax.Array:
+    """VEGA's parent pairs (num_pairs, 2), rows into `fitness` (P, K).
+
+    The mating pool of 2 * num_pairs draws is one share an objective, in order, each drawn by
+    roulette on its own objective (`vega_select`). `mating` "shuffled" shuffles the shares
+    together before they are paired (Schaffer 1985), so any pair may join two shares; "blocks"
+    pairs the pool in order, so the first pairs come from the first objective's share and the
+    last from the last's.
+    """
+    if mating == "blocks":
+        return vega_select(key, fitness, 2 * num_pairs).reshape(num_pairs, 2)
+    key_pool, key_shuffle = jax.random.split(key)
+    pool = vega_select(key_pool, fitness, 2 * num_pairs)
+    return jax.random.permutation(key_shuffle, pool).reshape(num_pairs, 2)
+
+
 def _vega_init(population_size, genome_size, num_objectives, dtype, ga):
     size = archive_size(ga)
     return {"genomes": jnp.zeros((size, genome_size), dtype),
@@ -155,7 +172,7 @@ def _vega_step(key, state, fitness, ga: GAConfig) -> Bred:
     genomes, kept_fitness = pareto_archive(candidates, candidate_fitness, slots)
 
     key_select, key_children = jax.random.split(key)
-    parents = vega_select(key_select, fitness, 2 * size).reshape(size, 2)
+    parents = vega_parents(key_select, fitness, size, ga.vega_mating)
     children = offspring(key_children, population, parents, ga)
     occupied = jnp.all(jnp.isfinite(kept_fitness), axis=1)
     copied = jnp.zeros(size, bool).at[:slots].set(occupied)
