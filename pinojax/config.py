@@ -65,8 +65,8 @@ class GAConfig:
     """vega: most non-dominated genomes kept and copied into the next population, the ones of
     largest crowding distance when the front is larger; 0: three quarters of the population."""
     vega_mating: str = dataclasses.field(default="shuffled", metadata=dict(static=True))
-    """vega: how the mating pool, one share a objective each drawn by roulette on its own
-    objective, is paired. shuffled: the shares are shuffled together before pairing (Schaffer
+    """vega: how the mating pool (one share per objective, each drawn by roulette on its own
+    objective) is paired. shuffled: the shares are shuffled together before pairing (Schaffer
     1985), so every child's parents come from any share in proportion; blocks: each share is
     paired within itself, in order (the reading before this setting existed: with the archive
     in the first rows of the next population, every child that is kept comes from the last

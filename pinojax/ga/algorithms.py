@@ -135,7 +135,7 @@ def pareto_archive(genomes: jax.Array, fitness: jax.Array, size: int):
 def vega_parents(key: jax.Array, fitness: jax.Array, num_pairs: int, mating: str) -> jax.Array:
     """VEGA's parent pairs (num_pairs, 2), rows into `fitness` (P, K).
 
-    The mating pool of 2 * num_pairs draws is one share an objective, in order, each drawn by
+    The mating pool of 2 * num_pairs draws is one share per objective, in order, each drawn by
     roulette on its own objective (`vega_select`). `mating` "shuffled" shuffles the shares
     together before they are paired (Schaffer 1985), so any pair may join two shares; "blocks"
     pairs the pool in order, so the first pairs come from the first objective's share and the
