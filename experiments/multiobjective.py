@@ -57,7 +57,7 @@ def run_flags(argv: list[str]) -> list[str]:
 
 def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
     """Each seed's final front of a run into OUT/<name>-seed<k>/: pareto.csv, the run's
-    history.csv (every seed, with the hypervolume per generation), figures/pareto.png, and for
+    config.json and history.csv (every seed, with the hypervolume per generation), figures/pareto.png, and for
     the front's walkers member-<i>/ (genome.json, robot.xml, trajectory.npz every 10 ms and
     replay.json, the C engine's replay) plus the filmstrips of the walking end, the knee and
     the trivial end.
@@ -76,6 +76,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
         target.mkdir(parents=True)
         shutil.copy2(folder / results.PARETO, target / results.PARETO)
         shutil.copy2(run_dir / results.HISTORY, target / results.HISTORY)
+        shutil.copy2(run_dir / "config.json", target / "config.json")  # the run's scale
         if (folder / "figures" / "pareto.png").is_file():
             shutil.copy2(folder / "figures" / "pareto.png", target / "pareto.png")
         relative = folder.relative_to(run_dir)
