@@ -5,9 +5,8 @@
     python experiments/coevolve.py --resume runs/<name>
 """
 
-import sys
 
-from pinojax.cli import coevolve_main
+from pinojax.cli import coevolve_main, run_program
 
 if __name__ == "__main__":
-    sys.exit(coevolve_main())
+    run_program(coevolve_main)

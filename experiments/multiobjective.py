@@ -31,12 +31,16 @@ CALCULATIONS = {"1": "efficiency", "2": "stability"}
 MOVABILITY = {"walk": "walk_distance", "eq11": "movability"}
 
 
+class UsageError(ValueError):
+    """A command line or run folder this script cannot serve (one line, exit status 2)."""
+
+
 def _take(argv: list[str], flag: str, default: str, choices) -> str:
     if flag not in argv:
         return default
     i = argv.index(flag)
     if i + 1 >= len(argv) or argv[i + 1] not in choices:
-        raise SystemExit(f"multiobjective: error: {flag} takes one of {', '.join(choices)}")
+        raise UsageError(f"{flag} takes one of {', '.join(choices)}")
     value = argv[i + 1]
     del argv[i:i + 2]
     return value
@@ -49,8 +53,8 @@ def run_flags(argv: list[str]) -> list[str]:
     movability = MOVABILITY[_take(argv, "--movability", "walk", MOVABILITY)]
     algorithm = _take(argv, "--algorithm", "vega", ("vega", "nsga2"))
     if any(a.split("=")[0] in ("--objectives", "--objective") for a in argv):
-        raise SystemExit("multiobjective: error: the calculation sets the objectives; give "
-                         "--calc and --movability instead")
+        raise UsageError("the calculation sets the objectives; give --calc and --movability "
+                         "instead")
     return ["--objectives", f"{movability},{CALCULATIONS[calc]}", "--algorithm", algorithm,
             *argv]
 
@@ -64,6 +68,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
     Returns a row a seed: front size, walkers in MJX and in the C engine."""
     from pinojax.problems.coevolution import show
     from pinojax.io import results
+    from pinojax.problems import robot
 
     rows = []
     fronts = [run_dir] + sorted(run_dir.glob("seeds/seed-*"))
@@ -85,7 +90,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
             results.thin_trajectory(target / member.name / "trajectory.npz")
             report = show.replay_report(run_dir, write=False,
                                         best_dir=str(relative / "front" / member.name))
-            (target / member.name / results.REPLAY).write_text(json.dumps(report, indent=2))
+            (target / member.name / robot.REPLAY).write_text(json.dumps(report, indent=2))
             native += bool(report["native"]["walks"])
         for end in ("knee", "walking_end", "trivial_end"):
             if (folder / "front" / end / "genome.json").is_file():
@@ -137,12 +142,23 @@ def plot_hypervolume(runs: dict[str, Path], path: Path, title: str) -> Path:
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _main(argv)
+    except (ValueError, OSError) as error:  # UsageError, a run folder that cannot be read
+        print(f"multiobjective: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _main(argv: list[str]) -> int:
     if "--export" in argv:
         i = argv.index("--export")
         try:
             run_dir, out = Path(argv[i + 1]), Path(argv[argv.index("--out") + 1])
         except (IndexError, ValueError):
-            raise SystemExit("multiobjective: error: --export RUN needs --out DIR") from None
+            raise UsageError("--export RUN needs --out DIR") from None
+        if not (run_dir / "pareto.csv").is_file():
+            raise UsageError(f"{run_dir} holds no final front (no pareto.csv): is it a "
+                             "finished multi-objective run?")
         export(run_dir, out, run_dir.name)
         return 0
     if "--hypervolume" in argv:
@@ -152,10 +168,16 @@ def main(argv=None) -> int:
             path, pairs = Path(argv[i + 1]), [a.split("=", 1) for a in argv[i + 2:]]
             runs = {label: Path(run) for label, run in pairs}
         except (IndexError, ValueError):
-            raise SystemExit("multiobjective: error: --hypervolume PNG LABEL=RUN...") from None
+            raise UsageError("--hypervolume PNG LABEL=RUN...") from None
         missing = [str(r) for r in runs.values() if not (r / "history.csv").is_file()]
         if not runs or missing:
-            raise SystemExit(f"multiobjective: error: no history.csv in {', '.join(missing) or 'any run'}")
+            raise UsageError(f"no history.csv in {', '.join(missing) or 'any run'}")
+        for run_dir in runs.values():
+            with (run_dir / "history.csv").open(newline="") as f:
+                header = next(csv.reader(f), [])
+            if "pareto/hypervolume" not in header:
+                raise UsageError(f"{run_dir / 'history.csv'} has no hypervolume: is it a "
+                                 "multi-objective run?")
         plot_hypervolume(runs, path, f"{path.stem}: " + ", ".join(runs))
         print(path)
         return 0
@@ -165,4 +187,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from pinojax.cli import run_program
+
+    run_program(main)

@@ -209,6 +209,10 @@ def hand_search(out: Path | None, log=print, grid: dict = GRID) -> dict:
     return table[0]
 
 
+#: The most perturbed starts one comparison simulates, in one batch: 10,000 is a few GiB.
+MAX_STARTS = 10_000
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -221,8 +225,9 @@ def main(argv=None) -> int:
 def _main(argv: list[str]) -> int:
     starts = _take(argv, "--starts", 20, kind=int)
     push_m_s = _take(argv, "--push-m-s", 0.1, kind=float)
-    if starts < 1 or not 0 <= push_m_s <= 10:
-        raise UsageError("--starts must be at least 1 and --push-m-s in [0, 10]")
+    if not 1 <= starts <= MAX_STARTS or not 0 <= push_m_s <= 10:
+        raise UsageError(f"--starts must be at least 1 and at most {MAX_STARTS:,} (one batch "
+                         "of episodes), and --push-m-s in [0, 10]")
     if _take(argv, "--hand-search", False, has_value=False):
         out = _take(argv, "--out")
         hand_search(Path(out) if out else None)
@@ -280,11 +285,9 @@ def export(run_dir: Path, out: Path, log=print) -> list[dict]:
     comparison (comparison.csv, comparison.json, comparison.png, where `compare_all` wrote
     them), its C-engine replay (replay.json) and filmstrip.png; OUT/summary.json and summary.md
     tabulate them."""
-    import shutil
-
     from pinojax import problems
     from pinojax.config import RunConfig
-    from pinojax.io import results
+    from pinojax.io import inside, results
 
     _check_experiment_a(run_dir)
     problem = problems.make(RunConfig.load(run_dir))
@@ -292,15 +295,18 @@ def export(run_dir: Path, out: Path, log=print) -> list[dict]:
     rows = []
     for folder in folders:
         best = json.loads((folder / "genome.json").read_text())
-        target = out / f"seed-{best['seed']}"
-        target.mkdir(parents=True, exist_ok=True)
+        seed = best.get("seed") if isinstance(best, dict) else None
+        if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**31:
+            raise ValueError(f"{folder / 'genome.json'} holds no seed (a number in "
+                             f"[0, 2147483647]), got {seed!r}")
+        target = inside.make_folder(out, out / f"seed-{seed}")
         for name in ("genome.json", "robot.xml", "trajectory.npz"):
-            shutil.copy2(folder / name, target / name)
+            _copy(folder / name, out, target / name)
         results.thin_trajectory(target / "trajectory.npz")
         compared = run_dir if folder.name == "best" else folder
         for name in ("comparison.csv", "comparison.json", "figures/comparison.png"):
             if (compared / name).is_file():
-                shutil.copy2(compared / name, target / Path(name).name)
+                _copy(compared / name, out, target / Path(name).name)
         report = problem.native_report(out, target.name)
         problem.write_filmstrip(target, target / "filmstrip.png")
         row = {"seed": best["seed"], **{f"mjx_{k}": v for k, v in report["mjx"].items()},
@@ -316,9 +322,21 @@ def export(run_dir: Path, out: Path, log=print) -> list[dict]:
         log(f"seed {row['seed']}: walks in MJX {row['mjx_walks']}, in the C engine "
             f"{row['native_walks']} ({row['native_forward_m']:.3f} m, {row['native_steps']} "
             f"steps)")
-    (out / "summary.json").write_text(json.dumps(rows, indent=1))
-    (out / "summary.md").write_text(_summary_table(rows))
+    inside.write_atomically(out, out / "summary.json", json.dumps(rows, indent=1))
+    inside.write_atomically(out, out / "summary.md", _summary_table(rows))
     return rows
+
+
+def _copy(source: Path, out: Path, target: Path) -> None:
+    """`source` copied to `target` inside `out`, replacing a link there, never through it."""
+    import shutil
+
+    from pinojax.io import inside
+
+    inside.check_inside(out, target)
+    if target.is_symlink():
+        target.unlink()
+    shutil.copy2(source, target)
 
 
 def _summary_table(rows: list[dict]) -> str:
@@ -356,4 +374,6 @@ def _check_experiment_a(run_dir: Path) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from pinojax.cli import run_program
+
+    run_program(main)

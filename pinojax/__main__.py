@@ -1,5 +1,3 @@
-import sys
+from pinojax.cli import main, run_program
 
-from pinojax.cli import main
-
-sys.exit(main())
+run_program(main)

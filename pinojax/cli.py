@@ -130,6 +130,33 @@ def fail(prog: str, message: str) -> NoReturn:
     raise SystemExit(2)
 
 
+def exit_process(status) -> NoReturn:
+    """End a command-line program with `status` (an int, None for 0, or a message for 1, as
+    `sys.exit` takes): at once (os._exit, stdout and stderr flushed) while a run's warm-up
+    thread is still compiling (`pinojax.runner.warm_up`), so that the interpreter neither waits
+    for it nor exits under it; else as `sys.exit` does."""
+    import threading
+
+    if isinstance(status, str):
+        print(status, file=sys.stderr)
+        status = 1
+    status = 0 if status is None else int(status)
+    if any(t.name == "pinojax-warm-up" and t.is_alive() for t in threading.enumerate()):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
+def run_program(main) -> NoReturn:
+    """`main()` of a command-line program, then `exit_process` with its status."""
+    try:
+        status = main()
+    except SystemExit as exit_:
+        status = exit_.code
+    exit_process(status)
+
+
 def parse_or_exit(cls, argv=None, *, prog: str, default=None):
     """`parse` of `argv` (default: sys.argv[1:]), exiting with status 2 and one line if bad."""
     try:
@@ -291,7 +318,8 @@ def coevolve_main(argv=None) -> int:
                                  "give --islands K or --seeds K")
             out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
         folder = runner.run(config, out, resume=args.resume is not None,
-                            progress=not args.no_progress, render=not args.no_render)
+                            progress=not args.no_progress, render=not args.no_render,
+                            prog=prog)
     except (UsageError, ValueError, OSError) as error:
         fail(prog, str(error))
     except KeyboardInterrupt:  # a second Ctrl-C, or one before the loop began

@@ -28,6 +28,8 @@ class ZDT1:
     name = "zdt1"
     objectives = ("f1", "f2")
     hypervolume_reference = (-1.0, -1.0)  # the optimal front's hypervolume is 2/3
+    #: What a `show` of this problem would draw of best/ (the results phase removes it)
+    shown = ("best/replay.json", "figures/filmstrip.png", "videos/best.mp4")
 
     def __init__(self, genes: int = GENES, objectives: tuple[str, ...] = ("f1", "f2")):
         self.genome = GenomeLayout((Segment("x", genes, 0.0, 1.0, "-", "decision variables"),))

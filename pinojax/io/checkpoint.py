@@ -30,8 +30,10 @@ Example::
     generation, state = restore_checkpoint("runs/demo", template, {"population_size": 100})
 """
 
+import contextlib
 import pathlib
 import shutil
+import threading
 import warnings
 from collections.abc import Mapping
 from typing import Any, TypeVar
@@ -146,12 +148,28 @@ class Checkpointer:
         try:
             self._save(generation, existing, arrays, manifest)
         except Exception as error:  # orbax and tensorstore raise bare Exception and others
+            self._stop_threads()
             for leftover in self.directory.glob(f"{generation}{ocp.path.step.TMP_DIR_SUFFIX}*"):
                 shutil.rmtree(leftover, ignore_errors=True)
             report = f" (orbax's report: {self.log_path})" if self.log_path.is_file() else ""
             raise CheckpointError(f"cannot write the checkpoint of generation {generation} in "
                                   f"{self.directory}: {brief(error)}{report}") from None
         return self.directory / str(generation)
+
+    def _stop_threads(self) -> None:
+        """After a failed save: wait for orbax's threads and close the manager, so that none
+        writes on (re-creating a temporary folder the caller removes) or prints its traceback
+        after the caller's one-line error. The manager cannot save again."""
+        previous = threading.excepthook
+        threading.excepthook = lambda args: None  # their failures are the one being reported
+        try:
+            with quiet(self.log_path):
+                with contextlib.suppress(Exception):
+                    self._manager.wait_until_finished()
+                with contextlib.suppress(Exception):
+                    self._manager.close()
+        finally:
+            threading.excepthook = previous
 
     def _save(self, generation: int, existing: list[int], arrays: dict, manifest: dict) -> None:
         with quiet(self.log_path):

@@ -4,7 +4,8 @@ A new run, a resume and `show` (which writes videos and replays) take the lock b
 write anything and give it back when they end; the operating system releases it when the process
 dies, however it dies, so a lock left by a killed process never blocks the next one. The file
 holds the holder's pid, for the message a second writer gets; it is removed on release, so a
-finished run folder holds no trace of it.
+finished run folder holds no trace of it. It is never opened through a link: a link at its name
+is replaced by a file of its own.
 
 POSIX `flock` (Linux, macOS); where `fcntl` is missing (Windows) the lock is a no-op.
 """
@@ -44,7 +45,7 @@ class RunFolderLock:
         if fcntl is None or self._fd is not None:
             return self
         while True:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = self._open()
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as error:
@@ -68,6 +69,24 @@ class RunFolderLock:
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
         return self
+
+    def _open(self) -> int:
+        """A descriptor of the lock file, never through a link: a link at its name, or a
+        name with another link to its file (a hard link), is replaced by a file of its own,
+        so that the pid is never written into a file outside the folder."""
+        for _ in range(100):
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+            except OSError as error:
+                if error.errno != errno.ELOOP:
+                    raise
+                self.path.unlink(missing_ok=True)  # a symbolic link: removed as a link
+                continue
+            if os.fstat(fd).st_nlink <= 1:
+                return fd
+            os.close(fd)
+            self.path.unlink(missing_ok=True)
+        raise OSError(f"cannot create the lock file {self.path}")
 
     def release(self) -> None:
         """Give the lock back and remove the lock file (a no-op when not held)."""

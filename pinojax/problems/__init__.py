@@ -58,7 +58,8 @@ def _factory(name: str) -> Callable:
     if isinstance(factory, str):
         try:
             factory = _load(factory)
-        except (ImportError, AttributeError) as error:
+        except (ImportError, AttributeError, TypeError, ValueError) as error:
+            # TypeError, ValueError: a relative or empty module name ("..x:make", ":make")
             raise ValueError(f"cannot load the problem {name!r}: {error}") from None
     return factory
 
@@ -82,7 +83,19 @@ def make(config) -> Problem:
     """The problem a `RunConfig` describes (its `problem`, objectives and settings); a one-line
     ValueError for an unknown problem or objective. `config.problem` is a registered name or
     the "module:function" of a factory (a plug-in problem outside this package)."""
-    return _factory(config.problem)(config)
+    factory = _factory(config.problem)
+    if not callable(factory):
+        raise ValueError(f"{config.problem!r} is not a problem factory (a function of a "
+                         "RunConfig)")
+    try:
+        problem = factory(config)
+    except TypeError as error:
+        raise ValueError(f"{config.problem!r} is not a problem factory (a function of a "
+                         f"RunConfig): {error}") from None
+    if not all(hasattr(problem, name) for name in ("genome", "objectives", "evaluate")):
+        raise ValueError(f"{config.problem!r} made a {type(problem).__name__}, not a problem "
+                         "(one with a genome, objectives and evaluate)")
+    return problem
 
 
 __all__ = ["Problem", "make", "names", "presets", "register"]

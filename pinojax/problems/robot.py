@@ -109,6 +109,26 @@ def sloped(models, in_axes, slope_rad):
             in_axes.tree_replace({"opt.gravity": 0}))
 
 
+#: What a robot's `show` draws of best/ (videos, filmstrips, the joint plot, the C-engine
+#: replay), relative to the run folder. Written again, best/ may hold another genome, so the
+#: results phase removes these (`RobotProblem.shown`, until `show` draws them again): a folder
+#: never shows a robot that best/ does not hold.
+VIDEO, GIF = "videos/best.mp4", "videos/best.gif"
+FILMSTRIP, KNEE_FILMSTRIP = "figures/filmstrip.png", "figures/knee_filmstrip.png"
+STRIDE_FILMSTRIP = "figures/stride.png"
+JOINTS = "figures/joints.png"
+REPLAY = "replay.json"
+"""The C-engine replay's report, beside the genome it replays (best/ or front/knee/)."""
+#: A multi-objective run's front members written as best/ is (`pinojax.io.front`): the knee
+#: point, the walker of the highest first objective, and the member of the lowest (the trivial
+#: end), each with the filmstrip `show` draws of it.
+FRONT_ENDS = {"front/knee": KNEE_FILMSTRIP,
+              "front/walking_end": "figures/walking_end_filmstrip.png",
+              "front/trivial_end": "figures/trivial_end_filmstrip.png"}
+SHOWN = (VIDEO, GIF, FILMSTRIP, STRIDE_FILMSTRIP, *FRONT_ENDS.values(), JOINTS,
+         f"best/{REPLAY}")
+
+
 class RobotProblem:
     """The members of `pinojax.problems.base.Problem` that every MJX robot problem shares."""
 
@@ -118,6 +138,8 @@ class RobotProblem:
 
     native_objectives: tuple[str, ...] = tuple(objectives.REGISTRY)
     """The objectives the C engine's replay can score (`pinojax.replay.native_episode`)."""
+    shown: tuple[str, ...] = SHOWN
+    """What `show` draws of best/, removed when the results are written again."""
     varies_friction: bool = True
     """Whether the conditions of an evaluation may scale the floor's friction
     (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""

@@ -33,8 +33,9 @@ import numpy as np
 
 from pinojax import problems, replay
 from pinojax.config import RunConfig
-from pinojax.io import mjcf, results
+from pinojax.io import inside, mjcf, results
 from pinojax.io.checkpoint import CheckpointError
+from pinojax.problems import robot
 
 VIDEO_FPS = 30.0
 AFTER_STOP_S = 0.5
@@ -77,18 +78,22 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
     config = RunConfig.load(folder)
     results.check_results(folder)
     best = results.load_best(folder, best_dir)
-    genes = best.get("genes")
+    genes, episode = best.get("genes"), best.get("episode")
     size = problems.make(config).genome.size
     if (not isinstance(genes, list) or len(genes) != size
-            or not all(isinstance(g, (int, float)) for g in genes)
-            or not isinstance(best.get("episode"), dict)):
+            or not all(_number(g) and 0 <= g <= 1 for g in genes)
+            or not isinstance(episode, dict)
+            or not all(_number(episode.get(k)) for k in ("distance_m", "time_alive_s"))
+            or not all(isinstance(episode.get(k), bool) for k in ("fell", "stalled",
+                                                                   "diverged"))):
         raise CheckpointError(f"{folder / best_dir / 'genome.json'} holds no genome of this "
-                              f"robot (expected 'genes', a list of {size} numbers, and "
-                              "'episode')")
+                              f"robot (expected 'genes', a list of {size} numbers in [0, 1], "
+                              "and 'episode', its MJX episode's metrics)")
     path = folder / best_dir / "trajectory.npz"
     trajectory = results.load_trajectory(
         path, ("time_s", "qpos", "joint_angles_rad", "foot_force_per_weight", "alive"))
     xml = folder / best_dir / "robot.xml"
+    inside.check_mjcf_inside(folder, xml)
     try:
         mj_model = mjcf.load_model(xml)
     except ValueError as error:
@@ -98,6 +103,12 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
                               f"not (T, {mj_model.nq}) for {xml.name}")
     return Run(folder=folder, config=config, best=best, trajectory=trajectory,
                mj_model=mj_model, best_dir=folder / best_dir)
+
+
+def _number(value) -> bool:
+    """A finite JSON number (not a bool)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)))
 
 
 # --------------------------------------------------------------------------------------------
@@ -140,11 +151,13 @@ def write_videos(run: Run, gif: bool = True) -> dict:
         # imageio runs ffmpeg by fork + exec, with no Python in the child: JAX's warning about
         # forking a multithreaded process does not apply
         warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
-        mp4 = render.write_video(frames, run.folder / results.VIDEO, fps=VIDEO_FPS)
-    out = {"video": str(mp4), "video_frames": len(frames)}
+        with inside.atomic_output(run.folder, run.folder / robot.VIDEO) as partial:
+            render.write_video(frames, partial, fps=VIDEO_FPS)
+    out = {"video": str(run.folder / robot.VIDEO), "video_frames": len(frames)}
     if gif:  # half size: a few seconds and a few MB even for a 5 s episode
-        out["gif"] = str(render.write_video(frames[:, ::2, ::2], run.folder / results.GIF,
-                                            fps=VIDEO_FPS))
+        with inside.atomic_output(run.folder, run.folder / robot.GIF) as partial:
+            render.write_video(frames[:, ::2, ::2], partial, fps=VIDEO_FPS)
+        out["gif"] = str(run.folder / robot.GIF)
     return out
 
 
@@ -154,10 +167,12 @@ def write_filmstrip(run: Run, path=None) -> str:
     from pinojax.viz import render
 
     t = run.trajectory
-    path = run.folder / results.FILMSTRIP if path is None else path
-    return str(render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], path,
-                                        num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
-                                        track_body=TRACK_BODY))
+    path = run.folder / robot.FILMSTRIP if path is None else path
+    with inside.atomic_output(run.folder, path) as partial:
+        render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], partial,
+                                 num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
+                                 track_body=TRACK_BODY)
+    return str(path)
 
 
 def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
@@ -212,9 +227,11 @@ def write_stride_filmstrip(run: Run, path=None) -> str | None:
     frames = render.render_trajectory(run.mj_model, t["qpos"][shown], timestep_s=1.0, fps=1.0,
                                       width=240, height=320, distance_m=1.0,
                                       elevation_deg=-3.0, track_body=TRACK_BODY)
-    path = run.folder / results.STRIDE_FILMSTRIP if path is None else path
-    return str(render.filmstrip(frames, path, num_frames=len(shown),
-                                times_s=np.asarray(t["time_s"])[shown]))
+    path = run.folder / robot.STRIDE_FILMSTRIP if path is None else path
+    with inside.atomic_output(run.folder, path) as partial:
+        render.filmstrip(frames, partial, num_frames=len(shown),
+                         times_s=np.asarray(t["time_s"])[shown])
+    return str(path)
 
 
 def write_joint_plot(run: Run, path=None) -> str:
@@ -225,10 +242,12 @@ def write_joint_plot(run: Run, path=None) -> str:
 
     t = run.trajectory
     walked = slice(0, stop_index(t["alive"]) + 1)
-    return str(plots.plot_joint_angles(
-        t["time_s"][walked], t["joint_angles_rad"][walked], BIPED10.joint_names,
-        t["foot_force_per_weight"][walked] > CONTACT_FORCE_PER_WEIGHT,
-        run.folder / results.JOINTS if path is None else path))
+    path = run.folder / robot.JOINTS if path is None else path
+    with inside.atomic_output(run.folder, path) as partial:
+        plots.plot_joint_angles(
+            t["time_s"][walked], t["joint_angles_rad"][walked], BIPED10.joint_names,
+            t["foot_force_per_weight"][walked] > CONTACT_FORCE_PER_WEIGHT, partial)
+    return str(path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -289,8 +308,8 @@ def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dic
 
 
 def _write_report(run: Run, report: dict) -> Path:
-    path = run.best_dir / results.REPLAY
-    path.write_text(json.dumps(report, indent=2))
+    path = run.best_dir / robot.REPLAY
+    inside.write_atomically(run.folder, path, json.dumps(report, indent=2))
     return path
 
 
@@ -356,7 +375,7 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
         if stride is not None:
             out["stride"] = stride
             log(f"wrote {stride}")
-        for member, figure in results.FRONT_ENDS.items():  # a multi-objective run's front
+        for member, figure in robot.FRONT_ENDS.items():  # a multi-objective run's front
             if (run.folder / member / "genome.json").is_file():
                 name = Path(figure).stem
                 out[name] = write_filmstrip(load_run(run_dir, member), run.folder / figure)
@@ -376,5 +395,5 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
                  for m in members]
         out["front_walkers_native"] = int(sum(walks))
         log(f"front: {len(members)} members walk in MJX, {sum(walks)} of them in the C engine "
-            f"(front/member-*/{results.REPLAY})")
+            f"(front/member-*/{robot.REPLAY})")
     return out

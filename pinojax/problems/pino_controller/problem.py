@@ -48,8 +48,8 @@ from pinojax.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout
-from pinojax.io import mjcf, results
-from pinojax.problems.robot import Perturbation, RobotProblem
+from pinojax.io import inside, mjcf, results
+from pinojax.problems.robot import FILMSTRIP, REPLAY, VIDEO, Perturbation, RobotProblem
 from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
 from pinojax.robots import PINO26, Layout, Robot, pino
 
@@ -229,6 +229,7 @@ class PinoControllerProblem(RobotProblem):
         distance, eq. 2's terms and whether it walks."""
         folder = Path(run_dir) / best_dir
         best = results.load_best(run_dir, best_dir, genome=self.genome)
+        inside.check_mjcf_inside(run_dir, folder / "robot.xml")
         model = mjcf.load_model(folder / "robot.xml")
         _, tally = self.native_episode(np.asarray(best["genes"]), mj_model=model)
         with jax.enable_x64(True):
@@ -240,7 +241,7 @@ class PinoControllerProblem(RobotProblem):
                   "settings": {"timestep_s": self.sim.timestep_s,
                                "integrator": self.sim.integrator, "native_dtype": "float64",
                                "episode_s": self.sim.episode_s}}
-        (folder / results.REPLAY).write_text(json.dumps(report, indent=2))
+        inside.write_atomically(run_dir, folder / REPLAY, json.dumps(report, indent=2))
         return report
 
     def write_filmstrip(self, folder: Path, path: Path, frames: int = 8) -> Path:
@@ -249,8 +250,10 @@ class PinoControllerProblem(RobotProblem):
         from pinojax.viz import render
 
         npz = results.load_trajectory(Path(folder) / "trajectory.npz")
-        return render.episode_filmstrip(self.mj_model, npz["qpos"], npz["time_s"], npz["alive"],
-                                        path, num_frames=frames, distance_m=1.6)
+        with inside.atomic_output(Path(path).parent, path) as partial:
+            render.episode_filmstrip(self.mj_model, npz["qpos"], npz["time_s"], npz["alive"],
+                                     partial, num_frames=frames, distance_m=1.6)
+        return Path(path)
 
     def show(self, run_dir: Path, *, video: bool = True, log=print) -> dict:
         """A filmstrip (and video) of the best controller's recorded episode, and its replay in
@@ -261,18 +264,22 @@ class PinoControllerProblem(RobotProblem):
         # What is shown must be one robot: check best/ whole before drawing any of it.
         results.load_best(run_dir, genome=self.genome)
         results.load_trajectory(run_dir / "best" / "trajectory.npz")
+        inside.check_mjcf_inside(run_dir, run_dir / "best" / "robot.xml")
         mjcf.load_model(run_dir / "best" / "robot.xml")
         out = {}
         try:
+            inside.check_inside(run_dir, run_dir / FILMSTRIP)
             out["filmstrip"] = str(self.write_filmstrip(run_dir / "best",
-                                                        run_dir / results.FILMSTRIP))
+                                                        run_dir / FILMSTRIP))
             log(f"wrote {out['filmstrip']}")
             if video:
                 qpos = results.load_trajectory(run_dir / "best" / "trajectory.npz")["qpos"]
                 frames = render.render_trajectory(self.mj_model, qpos,
                                                   timestep_s=self.sim.control_dt_s, fps=30.0,
                                                   track_body="pelvis", distance_m=1.6)
-                out["video"] = str(render.write_video(frames, run_dir / results.VIDEO))
+                with inside.atomic_output(run_dir, run_dir / VIDEO) as partial:
+                    render.write_video(frames, partial)
+                out["video"] = str(run_dir / VIDEO)
                 log(f"wrote {out['video']}")
         except render.RenderError as error:
             log(f"skipped the video and filmstrip: {error}")
@@ -282,7 +289,7 @@ class PinoControllerProblem(RobotProblem):
             log(f"{engine:>6}: {'walks' if e['walks'] else 'does not walk'}: "
                 f"{e['forward_m']:.3f} m forward in {e['time_alive_s']:.2f} s, {e['steps']} "
                 f"alternating steps{', fell' if e['fell'] else ''}")
-        out["replay"] = str(run_dir / "best" / results.REPLAY)
+        out["replay"] = str(run_dir / "best" / REPLAY)
         return out
 
     # -- experiment A's comparison ---------------------------------------------------------------
