@@ -106,6 +106,8 @@ CASES = [
     (["--objectives"], "give at least one objective"),
     (["--problem", "nope"], "unknown problem 'nope'; choose one of coevolution"),
     (["--problem", "no_such_module:make"], "cannot load the problem 'no_such_module:make'"),
+    (["--problem", "os:getcwd"], "'os:getcwd' is not a problem factory"),
+    (["--problem", "..evil:x"], "cannot load the problem '..evil:x'"),
     (["--preset", "fast"], "--preset"),
     (["--initial-population", "{ws}/missing.json"], "cannot read the population"),
     (["--initial-population", "{ws}/population.json"], "population.json holds genomes of another"),
@@ -475,3 +477,220 @@ def test_a_run_folder_lock_is_exclusive_and_a_dead_holders_file_does_not_block(t
             RunFolderLock(tmp_path).acquire()
     assert not (tmp_path / ".lock").exists()
     RunFolderLock(tmp_path).acquire().release()  # free again
+
+
+# A run folder cannot reach outside itself
+
+
+def _outside(tmp_path) -> pathlib.Path:
+    """A folder beside the run with a file the run must never write: the link's target."""
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "victim").write_text("precious\n")
+    (outside / "best.mp4").write_text("not the run's\n")
+    return outside
+
+
+# (the name in the run folder made a link, its target in `outside`, the words of the one line
+# where the resume refuses it: None where the resume replaces the link and runs)
+LINKS = [(".lock", "victim", None), ("config.json.tmp", "victim", None),
+         ("results.json.tmp", "victim", None), (".results-new", ".", None),
+         ("videos", ".", None), ("history.csv", "victim", "history.csv is a link out of")]
+
+
+@pytest.mark.parametrize("name, target, refused", LINKS, ids=[c[0] for c in LINKS])
+def test_a_link_in_a_run_folder_is_replaced_or_refused_never_written_through(
+        workspace, tmp_path, capsys, name, target, refused):
+    run, outside = tmp_path / "run", _outside(tmp_path)
+    shutil.copytree(workspace / "run", run)
+    (run / name).unlink(missing_ok=True)
+    (run / name).symlink_to(outside / target)
+    before = snapshot(outside)
+    resume = ["--resume", str(run), "--generations", "3", *PLUGIN, "--no-progress",
+              "--no-render"]
+    if refused is None:
+        assert cli.coevolve_main(resume) == 0
+        from pinojax.io import results
+
+        results.check_results(run)
+        assert not (run / ".lock").exists() and not (run / "config.json").is_symlink()
+    else:
+        with pytest.raises(SystemExit) as exit_info:
+            cli.coevolve_main(resume)
+        err = capsys.readouterr().err.strip()
+        assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
+        assert refused in err, err
+    assert snapshot(outside) == before
+
+
+def test_show_writes_its_report_over_a_link_not_through_it(tmp_path):
+    from pinojax.io import inside
+
+    outside = _outside(tmp_path)
+    (tmp_path / "run" / "best").mkdir(parents=True)
+    (tmp_path / "run" / "best" / "replay.json").symlink_to(outside / "victim")
+    inside.write_atomically(tmp_path / "run", tmp_path / "run" / "best" / "replay.json", "{}")
+    assert (tmp_path / "run" / "best" / "replay.json").read_text() == "{}"
+    assert not (tmp_path / "run" / "best" / "replay.json").is_symlink()
+    (tmp_path / "run" / "videos").symlink_to(outside)
+    with pytest.raises(inside.OutsideFolder, match="videos is a link out of the run folder"):
+        with inside.atomic_output(tmp_path / "run", tmp_path / "run" / "videos" / "best.mp4"):
+            pass
+    assert sorted(p.name for p in outside.iterdir()) == ["best.mp4", "victim"]
+    assert (outside / "victim").read_text() == "precious\n"
+
+
+def test_an_output_that_fails_leaves_the_former_file_and_names_the_new_one(tmp_path):
+    from pinojax.io import inside
+
+    path = tmp_path / "figures" / "filmstrip.png"
+    path.parent.mkdir()
+    path.write_bytes(b"former")
+    with pytest.raises(OSError, match=f"^cannot write {path}: No space left on device$"):
+        with inside.atomic_output(tmp_path, path) as partial:
+            partial.write_bytes(b"half")
+            raise OSError(28, "No space left on device")
+    assert path.read_bytes() == b"former" and sorted(os.listdir(path.parent)) == ["filmstrip.png"]
+
+
+@pytest.mark.parametrize("xml", ['<include file="../outside.xml"/>',
+                                 '<asset><mesh file="/etc/hostname"/></asset>',
+                                 '<compiler meshdir="../../"/>'])
+def test_a_robot_xml_may_read_no_file_outside_its_run_folder(tmp_path, xml):
+    from pinojax.io import inside
+
+    (tmp_path / "run" / "best").mkdir(parents=True)
+    robot = tmp_path / "run" / "best" / "robot.xml"
+    robot.write_text(f"<mujoco>{xml}</mujoco>")
+    with pytest.raises(inside.OutsideFolder, match="outside the run folder"):
+        inside.check_mjcf_inside(tmp_path / "run", robot)
+    robot.write_text('<mujoco><include file="parts.xml"/></mujoco>')  # inside: read
+    inside.check_mjcf_inside(tmp_path / "run", robot)
+
+
+def test_pino_controller_export_refuses_a_seed_that_names_a_path(tmp_path, capsys):
+    from conftest import load_experiment
+
+    from pinojax.config import RunConfig
+    from pinojax.io import results
+
+    run, out = tmp_path / "run", tmp_path / "out"
+    (run / "best").mkdir(parents=True)
+    results.write_config(run, RunConfig(problem="pino_controller").to_dict())
+    (run / "best" / "genome.json").write_text(json.dumps({"seed": "x/../../../victim"}))
+    script = load_experiment("pino_controller")
+    assert script.main(["--export", str(run), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "holds no seed" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+MULTIOBJECTIVE_CASES = [
+    (["--calc", "9"], "--calc takes one of 1, 2"),
+    (["--objectives", "walk"], "the calculation sets the objectives"),
+    (["--export", "{ws}/missing", "--out", "{ws}/exported"], "holds no final front"),
+    (["--export", "{ws}/run"], "--export RUN needs --out DIR"),
+    (["--hypervolume", "{ws}/hv.png", "one={ws}/garbage"], "no history.csv in"),
+]
+
+
+@pytest.mark.parametrize("flags, words", MULTIOBJECTIVE_CASES,
+                         ids=[" ".join(c[0]) for c in MULTIOBJECTIVE_CASES])
+def test_multiobjective_bad_input_is_one_line_exit_2(workspace, capsys, flags, words):
+    from conftest import load_experiment
+
+    script = load_experiment("multiobjective")
+    before = snapshot(workspace)
+    assert script.main([f.format(ws=workspace) for f in flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("multiobjective: error: "), err
+    assert words in err, err
+    assert snapshot(workspace) == before
+
+
+# Edited folders
+
+
+def _resume_refused(run, capsys, words) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        cli.coevolve_main(["--resume", str(run), "--generations", "5", *PLUGIN,
+                           "--no-progress", "--no-render"])
+    err = capsys.readouterr().err.strip()
+    assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
+    assert words in err, err
+
+
+def test_a_checkpoint_renamed_to_another_generation_is_refused(workspace, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    (run / "checkpoints" / "2").rename(run / "checkpoints" / "4")
+    before = snapshot(run)
+    _resume_refused(run, capsys, "holds the state of generation 2, not 4")
+    assert snapshot(run) == before
+
+
+def test_a_history_with_a_row_twice_is_refused_and_one_cut_mid_row_resumes(
+        workspace, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    text = (run / "history.csv").read_text()
+    rows = text.splitlines(keepends=True)
+    (run / "history.csv").write_text(text + rows[-1])
+    _resume_refused(run, capsys, "holds generation 1.0 of seed 0.0 twice")
+    (run / "history.csv").write_text(text + rows[-1][:7])  # a write cut by a kill
+    assert cli.coevolve_main(["--resume", str(run), "--generations", "3", *PLUGIN,
+                              "--no-progress", "--no-render"]) == 0
+    assert [int(row["generation"]) for row in _history(run)] == [0, 1, 2]
+
+
+def test_a_resume_that_cannot_read_its_initial_population_keeps_its_history(
+        workspace, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    shutil.rmtree(run / "checkpoints")
+    saved = json.loads((run / "config.json").read_text())
+    saved["config"]["initial_population"] = str(tmp_path / "missing.json")
+    (run / "config.json").write_text(json.dumps(saved))
+    before = snapshot(run)
+    _resume_refused(run, capsys, "cannot read the population")
+    assert snapshot(run) == before
+
+
+# A task with a warm-up: every stop ends with one line and 130 or 143, never an abort
+
+
+def _warm_run(folder, iterations: int, *flags) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "pinojax", "coevolve", "--problem", "warm_problem:make",
+         *ZDT[2:], "--checkpoint-every", "1000", "--out", str(folder), *flags],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=dict(_env(), PINOJAX_WARM_UP_ITERATIONS=str(iterations)))
+
+
+@pytest.mark.parametrize("sig, moment", [
+    ("SIGINT", "while the warm-up runs"),
+    ("SIGTERM", "twice, the second while the results wait for the warm-up")])
+def test_a_stop_while_the_warm_up_is_inside_xla_ends_cleanly_and_resumes(
+        uninterrupted, tmp_path, sig, moment):
+    folder = tmp_path / "run"
+    twice = moment.startswith("twice")
+    process = _warm_run(folder, 10**10 if twice else 3 * 10**7, "--generations",
+                        "100000")
+    _wait_for(process, "the generation step")
+    number = getattr(signal, sig)
+    process.send_signal(number)
+    if twice:
+        time.sleep(0.5)
+        process.send_signal(number)
+    status = process.wait(timeout=120)
+    err = process.stderr.read().strip().splitlines()
+    assert status == 128 + number and len(err) == 1, (status, err)
+    assert ("stopped at once by a second " if twice else "stopped by ") + sig in err[0], err
+    resumed = subprocess.run(
+        [sys.executable, "-m", "pinojax", "coevolve", "--resume", str(folder),
+         "--problem", "warm_problem:make", "--generations", str(GENERATIONS),
+         "--no-progress", "--no-render"], capture_output=True, text=True, env=_env(),
+        timeout=300)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    history = _history(folder)[:GENERATIONS]
+    assert history == _history(uninterrupted)[:len(history)]
