@@ -35,7 +35,7 @@ def test_the_cycle_check_finds_a_deferred_import_cycle(tmp_path, capsys):
 
 #: Words of the biped's body and gait that only its task may use.
 BIPED_WORDS = ("upper_body", "thigh", "shank", "lengths_m", "biped10", "walks")
-GENERIC = ("cli.py", "config.py", "runner.py", "evolve.py", "io")
+GENERIC = ("cli.py", "config.py", "runner", "evolve.py", "io")
 
 
 def test_the_generic_modules_name_no_biped_quantity():
