@@ -5,8 +5,12 @@
     python experiments/coevolve.py --resume runs/<name>
 """
 
-
-from pinojax.cli import coevolve_main, run_program
+from pinojax import _stops
 
 if __name__ == "__main__":
+    # Importing JAX takes seconds: a signal meanwhile ends the program with one line too
+    _stops.catch("coevolve")
+    _stops.saying(" before the run began: nothing was written")
+    from pinojax.cli import coevolve_main, run_program
+
     run_program(coevolve_main)

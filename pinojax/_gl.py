@@ -26,10 +26,13 @@ def _egl_works() -> bool:
 
     Pure ctypes, so that a failed probe leaves PyOpenGL free to load another platform.
     """
-    try:
-        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+    try:  # the usual name first: find_library runs ldconfig, a tenth of a second
+        egl = ctypes.CDLL("libEGL.so.1")
     except OSError:
-        return False
+        try:
+            egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+        except OSError:
+            return False
     get_proc_address = egl.eglGetProcAddress
     get_proc_address.restype = ctypes.c_void_p
     get_proc_address.argtypes = [ctypes.c_char_p]

@@ -148,12 +148,23 @@ def exit_process(status) -> NoReturn:
     sys.exit(status)
 
 
-def run_program(main) -> NoReturn:
-    """`main()` of a command-line program, then `exit_process` with its status."""
+def run_program(main, prog: str | None = None) -> NoReturn:
+    """`main()` of a command-line program, then `exit_process` with its status. SIGINT and
+    SIGTERM outside a run end it at once with one line naming `prog` (by default coevolve for
+    `coevolve_main`, else the script's name) and 128 + the signal's number
+    (`pinojax._stops`)."""
+    from pinojax import _stops
+
+    if prog is None:
+        coevolve = main is coevolve_main or sys.argv[1:2] == ["coevolve"]
+        prog = "coevolve" if coevolve else Path(sys.argv[0]).stem.replace("__main__",
+                                                                          "pinojax")
+    _stops.catch(prog)
     try:
         status = main()
     except SystemExit as exit_:
         status = exit_.code
+    _stops.saying(" as it ended")
     exit_process(status)
 
 
@@ -291,7 +302,10 @@ def with_islands(config: RunConfig, islands: int | None, *,
 
 def coevolve_main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    from pinojax import _stops
+
     prog = "coevolve"
+    _stops.saying(" before the run began: nothing was written")
     try:
         args = parse_coevolve(argv)
         if args.describe_genome:
@@ -322,7 +336,7 @@ def coevolve_main(argv=None) -> int:
                             prog=prog)
     except (UsageError, ValueError, OSError) as error:
         fail(prog, str(error))
-    except KeyboardInterrupt:  # a second Ctrl-C, or one before the loop began
+    except KeyboardInterrupt:  # a Ctrl-C before the run handles signals (in a notebook)
         print(f"{prog}: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
     except Exception as error:

@@ -153,7 +153,9 @@ def _evolve(config, problem, algorithm, out_dir: Path, checkpointer, start: int,
     """The generations from `start` to `config.generations`, then the results phase; `stop`
     is the run's `_StopRequest` (a stop asked for while the folder opened or the step
     compiled ends the run before its first generation)."""
-    warm_up = start_warm_up(problem, state) if jax.process_count() == 1 else None
+    # (a run stopped before it began compiles what the results need in the results phase)
+    warm_up = (start_warm_up(problem, state)
+               if jax.process_count() == 1 and not stop.requested else None)
     compiled, compile_time = compiled_step(problem, config.ga, config.seeds, config.devices,
                                            algorithm)
     log(f"{'reused' if compile_time.reused else 'compiled'} the generation step "
@@ -187,17 +189,20 @@ def _evolve(config, problem, algorithm, out_dir: Path, checkpointer, start: int,
     if bar is not None:
         bar.close()
     checkpointer.close()
+    stop.generation = generation
     stop.immediate = True  # from here a signal stops at once; --resume redoes the results
     try:
         if warm_up is not None:
             warm_up.join()
         _results_phase(compiled, state, generation, config, problem, algorithm, out_dir,
-                       history, render=render and stopped is None, primary=primary,
+                       history, render=render and not stop.requested, primary=primary,
                        log=log)
     except _StopNow as now:
         written = results.results_generation(out_dir) == generation
         raise RunStopped(out_dir, generation, now.signal_number,
                          phase="show" if written else "results") from None
+    if stopped is None and stop.requested:  # its _StopNow came where Python ignored it
+        stopped = RunStopped(out_dir, generation, stop.signal_number, phase="ended")
     if stopped is not None:
         raise stopped
     return out_dir

@@ -6,7 +6,10 @@ the results phase it stops the phase at once (`--resume` writes the results agai
 signal ends the process at once, whatever the main thread is doing (compiling, say, where no
 Python handler can run): a thread that watches the signals (`signal.set_wakeup_fd`) prints one
 line and leaves with 128 + the signal's number. What it leaves is what a kill leaves, which a
-resume continues exactly.
+resume continues exactly. In a command-line program (`pinojax._stops`) a signal in the results
+phase ends the process the same way, at once and with one line, rather than by an exception
+that could surface inside a C++ extension; before and after the run, the program's own
+handler does.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import signal
 import sys
 import threading
 from pathlib import Path
+
+from pinojax import _stops
 
 
 class RunStopped(Exception):
@@ -31,6 +36,9 @@ class RunStopped(Exception):
         if phase == "results":
             text = (f"stopped by {name} while writing the results of generation {generation}; "
                     f"finish them with --resume {folder}")
+        elif phase == "ended":
+            text = (f"stopped by {name} as the run ended: its results of generation "
+                    f"{generation} are written")
         elif phase == "show":
             text = (f"stopped by {name} while drawing the best robot; the results are written: "
                     f"draw it with python -m pinojax show {folder}")
@@ -63,6 +71,7 @@ class _StopRequest:
         self.folder, self.prog = folder, prog
         self.requested = False
         self.immediate = False
+        self.generation = None  # the results phase's generation, once `immediate`
         self.signal_number = None
         self._previous = {}
         self._wakeup = None
@@ -90,6 +99,13 @@ class _StopRequest:
     def _handle(self, signum, frame):
         if self.immediate and not self.requested:
             self.requested, self.signal_number = True, signum
+            if _stops.installed():  # a program: it ends here (raised, it could abort in C++)
+                from pinojax.io import results
+
+                written = results.results_generation(self.folder) == self.generation
+                stopped = RunStopped(self.folder, self.generation, signum,
+                                     phase="show" if written else "results")
+                _stops.exit_now(f"{self.prog}: {stopped}", stopped.exit_status)
             raise _StopNow(signum)
         if not self.requested:
             self.requested, self.signal_number = True, signum
@@ -131,3 +147,6 @@ class _StopRequest:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
         self._previous = {}
+        if self.folder is not None:  # what a program's own handler says from now on
+            _stops.saying(f" after the run ended: its results are in {self.folder}"
+                          if exc[0] is None else f"; continue with --resume {self.folder}")
