@@ -108,6 +108,14 @@ def _clean_stop(sig: int, status: int, err: list[str]) -> bool:
     return lines_ok and ((status == 128 + sig and len(err) == 1) or status == 0)
 
 
+def _write_json(path: Path, run: list[str], args, wall: float, rows: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"run": run, "signals": [signal.Signals(s).name
+                                                         for s in args.signal],
+                                "seed": args.seed, "trials_asked": args.trials,
+                                "uninterrupted_wall_s": wall, "trials": rows}, indent=1))
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     run = argv[argv.index("--") + 1:] if "--" in argv else list(DEFAULT_RUN)
@@ -173,18 +181,14 @@ def main(argv=None) -> int:
               f"{status}; {'identical' if row['identical'] else 'DIFFERS: ' + str(last[-1:])}",
               flush=True)
         shutil.rmtree(folder, ignore_errors=True)
+        if args.json:  # after every trial: a long measurement cut short keeps what it found
+            _write_json(args.json, run, args, wall, rows)
     identical = sum(r["identical"] for r in rows)
     clean = sum(r["clean_stop"] for r in rows)
     in_results = sum(r["landed"] == "results phase" for r in rows)
     print(f"\n{identical} of {len(rows)} stopped runs resumed to results identical to the "
           f"uninterrupted run's ({in_results} signals in the results phase); {clean} of "
           f"{len(rows)} stops clean")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"run": run, "signals": [signal.Signals(s).name
-                                                                   for s in args.signal],
-                                         "seed": args.seed, "uninterrupted_wall_s": wall,
-                                         "trials": rows}, indent=1))
     return 0 if identical == len(rows) and clean == len(rows) else 1
 
 
