@@ -5,6 +5,7 @@ The runs here evolve ZDT1 (`zdt_problem.py`): no MuJoCo, a generation step that 
 about a second, so the suite can afford real processes and real signals.
 """
 
+import contextlib
 import csv
 import json
 import os
@@ -368,20 +369,47 @@ def test_a_second_resume_of_a_folder_in_use_is_refused_naming_the_holder(tmp_pat
     assert len(keys) == len(set(keys)) and len(keys) > 5
 
 
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 400 KiB tmpfs (where this process may mount one) that `grow()` enlarges."""
-    mount = tmp_path / "disk"
+@contextlib.contextmanager
+def tmpfs(mount: pathlib.Path, size: str):
+    """A tmpfs of `size` at `mount` (skips where this process may not mount one); yields a
+    function that enlarges it to 64 MiB."""
     mount.mkdir()
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)],
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)],
                           capture_output=True, text=True)
     if made.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip() or made.returncode}")
     try:
-        yield mount, lambda: subprocess.run(
-            ["mount", "-o", "remount,size=64m", str(mount)], check=True)
+        yield lambda: subprocess.run(["mount", "-o", "remount,size=64m", str(mount)],
+                                     check=True)
     finally:
         subprocess.run(["umount", "-l", str(mount)], capture_output=True)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 400 KiB tmpfs that `grow()` enlarges: (its folder, grow)."""
+    with tmpfs(tmp_path / "disk", "400k") as grow:
+        yield tmp_path / "disk", grow
+
+
+def test_a_full_disk_in_the_first_checkpoint_is_one_line_and_leaves_nothing_behind(tmp_path):
+    mount = tmp_path / "disk"
+    # 16 KiB: config.json fits, the checkpoint does not (orbax's threads fail after its save)
+    with tmpfs(mount, "16k") as grow:
+        command = [sys.executable, "-m", "pinojax", "coevolve", *ZDT, "--generations", "2",
+                   "--out", str(mount / "run")]
+        full = subprocess.run(command, capture_output=True, text=True, env=_env(),
+                              timeout=300)
+        err = full.stderr.strip().splitlines()
+        assert full.returncode == 2 and len(err) == 1, err
+        assert err[0].startswith("coevolve: error: cannot write the checkpoint of "
+                                 "generation 0") and "No space left on device" in err[0]
+        assert "orbax's report" not in err[0]  # it went with the folder
+        time.sleep(0.5)  # orbax's threads, had they outlived the process
+        assert list(mount.iterdir()) == []
+        grow()  # the same command: not refused for a folder left "not empty"
+        assert subprocess.run(command, capture_output=True, env=_env(),
+                              timeout=300).returncode == 0
 
 
 def test_a_full_disk_is_a_few_lines_and_the_run_resumes_once_space_is_back(
@@ -521,6 +549,31 @@ def test_a_link_in_a_run_folder_is_replaced_or_refused_never_written_through(
         assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
         assert refused in err, err
     assert snapshot(outside) == before
+
+
+def test_a_lock_file_hard_linked_to_a_file_outside_is_replaced_not_written(
+        workspace, tmp_path):
+    run, outside = tmp_path / "run", _outside(tmp_path)
+    shutil.copytree(workspace / "run", run)
+    os.link(outside / "victim", run / ".lock")
+    assert cli.coevolve_main(["--resume", str(run), "--generations", "3", *PLUGIN,
+                              "--no-progress", "--no-render"]) == 0
+    assert (outside / "victim").read_text() == "precious\n"
+    assert os.stat(outside / "victim").st_nlink == 1 and not (run / ".lock").exists()
+
+
+@pytest.mark.parametrize("header", [False, True], ids=["empty", "header only"])
+def test_a_resume_of_an_emptied_history_warns_and_writes_the_generations_it_runs(
+        workspace, tmp_path, capsys, header):
+    run = tmp_path / "run"
+    shutil.copytree(workspace / "run", run)
+    first = (run / "history.csv").read_text().splitlines(keepends=True)[0]
+    (run / "history.csv").write_text(first if header else "")
+    assert cli.coevolve_main(["--resume", str(run), "--generations", "4", *PLUGIN,
+                              "--no-progress", "--no-render"]) == 0
+    out = capsys.readouterr().out
+    assert "history.csv is missing or empty: the history of generations 0-1 is lost" in out
+    assert [int(row["generation"]) for row in _history(run)] == [2, 3]
 
 
 def test_show_writes_its_report_over_a_link_not_through_it(tmp_path):

@@ -10,6 +10,7 @@ and every qpos entry within 3e-11. The tolerance, 1e-9, leaves room for other CP
 import dataclasses
 import functools
 import json
+import os
 import warnings
 
 import imageio.v3 as iio
@@ -210,3 +211,39 @@ def test_a_native_replay_asked_again_is_remembered_and_equals_a_fresh_one(shown)
     # Another number of steps is another episode
     biped.replay_genome(genes, sim, mj_model=run.mj_model, steps=20)
     assert len(biped._RECENT_REPLAYS) == 2
+
+
+@pytest.mark.filterwarnings("ignore:os.fork\\(\\) was called:RuntimeWarning")  # ffmpeg
+@pytest.mark.parametrize("flags, written", [([], "videos/best.mp4"),
+                                            (["--no-video"], "figures/filmstrip.png")])
+def test_show_on_a_full_disk_is_one_line_naming_the_file_and_leaves_no_partial_file(
+        shown, tmp_path, capsys, flags, written):
+    import shutil
+    import subprocess
+
+    folder, _, _ = shown
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mount)],
+                          capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip() or made.returncode}")
+    try:
+        run = mount / "run"
+        shutil.copytree(folder, run, ignore=shutil.ignore_patterns("videos", "*.png"))
+        used = os.statvfs(mount)
+        used_kib = (used.f_blocks - used.f_bfree) * used.f_frsize // 1024
+        # 8 KiB to spare: less than any video or figure
+        subprocess.run(["mount", "-o", f"remount,size={used_kib + 8}k", str(mount)],
+                       check=True)
+        before = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+        with pytest.raises(SystemExit) as exit_info:
+            cli.main(["show", str(run), *flags])
+        err = capsys.readouterr().err.strip()
+        assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
+        assert err.startswith(f"pinojax: error: cannot write {run / written}: "), err
+        assert "No space left on device" in err, err
+        after = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+        assert after == before  # no 0-byte, partial or truncated file left
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], capture_output=True)

@@ -31,9 +31,12 @@ Example::
 """
 
 import contextlib
+import io
 import pathlib
 import shutil
+import sys
 import threading
+import time
 import warnings
 from collections.abc import Mapping
 from typing import Any, TypeVar
@@ -56,6 +59,30 @@ CHECKPOINTS_FOLDER = "checkpoints"
 
 _STATE_ITEM, _METADATA_ITEM, _MANIFEST_ITEM = "state", "metadata", "manifest"
 _ITEM_NAMES = (_STATE_ITEM, _METADATA_ITEM, _MANIFEST_ITEM)
+
+
+STOP_THREADS_S = 60.0
+"""How long a failed save waits for orbax's threads to end."""
+
+
+def _orbax_threads() -> list[threading.Thread]:
+    """The threads of this process that orbax started (its signalling threads and the
+    executors of its event loops), still running."""
+    current = threading.current_thread()
+    return [thread for thread in threading.enumerate()
+            if thread is not current and thread.is_alive()
+            and (type(thread).__module__.startswith("orbax")
+                 or thread.name.startswith("asyncio_"))]
+
+
+@contextlib.contextmanager
+def _holding_stderr(buffer: io.StringIO):
+    """sys.stderr is `buffer` inside (for every thread: Python has one sys.stderr)."""
+    previous, sys.stderr = sys.stderr, buffer
+    try:
+        yield
+    finally:
+        sys.stderr = previous
 
 
 class CheckpointError(ValueError):
@@ -145,31 +172,46 @@ class Checkpointer:
                 f" {generation} replaces what an earlier run of this folder wrote after it",
                 stacklevel=2,
             )
+        printed = io.StringIO()
         try:
-            self._save(generation, existing, arrays, manifest)
+            # What orbax's callbacks print while a save fails (tracebacks of closed event
+            # loops) is held back; a save that succeeds passes it on
+            with _holding_stderr(printed):
+                self._save(generation, existing, arrays, manifest)
         except Exception as error:  # orbax and tensorstore raise bare Exception and others
             self._stop_threads()
             for leftover in self.directory.glob(f"{generation}{ocp.path.step.TMP_DIR_SUFFIX}*"):
                 shutil.rmtree(leftover, ignore_errors=True)
+            text = (f"cannot write the checkpoint of generation {generation} in "
+                    f"{self.directory}: {brief(error)}")
             report = f" (orbax's report: {self.log_path})" if self.log_path.is_file() else ""
-            raise CheckpointError(f"cannot write the checkpoint of generation {generation} in "
-                                  f"{self.directory}: {brief(error)}{report}") from None
+            failed = CheckpointError(text + report)
+            failed.without_report = text  # for a caller that removes the run folder's files
+            raise failed from None
+        sys.stderr.write(printed.getvalue())
         return self.directory / str(generation)
 
     def _stop_threads(self) -> None:
-        """After a failed save: wait for orbax's threads and close the manager, so that none
-        writes on (re-creating a temporary folder the caller removes) or prints its traceback
-        after the caller's one-line error. The manager cannot save again."""
-        previous = threading.excepthook
-        threading.excepthook = lambda args: None  # their failures are the one being reported
+        """After a failed save: wait for orbax's threads (up to `STOP_THREADS_S`) and close the
+        manager, so that none writes on (re-creating a temporary folder the caller removes) or
+        prints its traceback after the caller's one-line error. What they log or print on the
+        way is dropped: their failures are the one being reported (the disk may be full, so
+        not even orbax.log takes it). The manager cannot save again."""
+        previous_hook, previous_stderr = threading.excepthook, sys.stderr
+        threading.excepthook = lambda args: None
+        sys.stderr = io.StringIO()  # tracebacks of their callbacks, printed as they fail
         try:
-            with quiet(self.log_path):
+            with quiet(None):
                 with contextlib.suppress(Exception):
                     self._manager.wait_until_finished()
                 with contextlib.suppress(Exception):
                     self._manager.close()
+                deadline = time.monotonic() + STOP_THREADS_S
+                for thread in _orbax_threads():
+                    with contextlib.suppress(Exception):  # orbax's join re-raises its failure
+                        thread.join(timeout=max(0.0, deadline - time.monotonic()))
         finally:
-            threading.excepthook = previous
+            sys.stderr, threading.excepthook = previous_stderr, previous_hook
 
     def _save(self, generation: int, existing: list[int], arrays: dict, manifest: dict) -> None:
         with quiet(self.log_path):

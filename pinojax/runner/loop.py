@@ -140,9 +140,11 @@ def _open(config, problem, algorithm, out_dir: Path, resume: bool, lock, log):
         checkpointer = Checkpointer(out_dir, metadata)
         state = place(fresh, sharding)
         checkpointer.save(0, state)  # resumable from the start, even if compiling fails
-    except BaseException:
+    except BaseException as error:
         if primary:
             results.remove_new_run(out_dir, created, lock)
+            if hasattr(error, "without_report"):  # orbax.log went with the run's files
+                raise CheckpointError(error.without_report) from None
         raise
     return checkpointer, 0, state, []
 
