@@ -17,6 +17,7 @@ name (where the program was, and what to do).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -56,10 +57,12 @@ def leave_now(signum: int, prog: str, text: str = "") -> None:
 
 
 def exit_now(line: str, status: int) -> None:
-    """Print `line` to stderr (stdout flushed first) and end the process with `status` at once."""
+    """Print `line` to the process's stderr (file descriptor 2: sys.stderr may be held back
+    for a while, as a checkpoint save does) and end the process with `status` at once."""
     try:
-        sys.stdout.flush()
-        sys.stderr.write(line + "\n")
-        sys.stderr.flush()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os.write(2, (line + "\n").encode())
     finally:
         os._exit(status)

@@ -10,6 +10,7 @@ and every qpos entry within 3e-11. The tolerance, 1e-9, leaves room for other CP
 import dataclasses
 import functools
 import json
+import pathlib
 import os
 import warnings
 
@@ -214,7 +215,7 @@ def test_a_native_replay_asked_again_is_remembered_and_equals_a_fresh_one(shown)
 
 
 @pytest.mark.filterwarnings("ignore:os.fork\\(\\) was called:RuntimeWarning")  # ffmpeg
-@pytest.mark.parametrize("flags, written", [([], "videos/best.mp4"),
+@pytest.mark.parametrize("flags, written", [([], "videos/best."),  # the mp4 may fit
                                             (["--no-video"], "figures/filmstrip.png")])
 def test_show_on_a_full_disk_is_one_line_naming_the_file_and_leaves_no_partial_file(
         shown, tmp_path, capsys, flags, written):
@@ -230,7 +231,11 @@ def test_show_on_a_full_disk_is_one_line_naming_the_file_and_leaves_no_partial_f
         pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip() or made.returncode}")
     try:
         run = mount / "run"
-        shutil.copytree(folder, run, ignore=shutil.ignore_patterns("videos", "*.png"))
+        shutil.copytree(folder, run, ignore=shutil.ignore_patterns("videos"))
+        listed = json.loads((run / "results.json").read_text())["files"]
+        for figure in (run / "figures").iterdir():  # what show drew, not the run
+            if f"figures/{figure.name}" not in listed:
+                figure.unlink()
         used = os.statvfs(mount)
         used_kib = (used.f_blocks - used.f_bfree) * used.f_frsize // 1024
         # 8 KiB to spare: less than any video or figure
@@ -241,9 +246,12 @@ def test_show_on_a_full_disk_is_one_line_naming_the_file_and_leaves_no_partial_f
             cli.main(["show", str(run), *flags])
         err = capsys.readouterr().err.strip()
         assert exit_info.value.code == 2 and len(err.splitlines()) == 1, err
-        assert err.startswith(f"pinojax: error: cannot write {run / written}: "), err
-        assert "No space left on device" in err, err
+        assert err.startswith(f"pinojax: error: cannot write {run / written}"), err
+        assert err.endswith(": No space left on device"), err
+        failed = pathlib.Path(err.split("cannot write ")[1].split(": ")[0])
         after = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
-        assert after == before  # no 0-byte, partial or truncated file left
+        assert {p: after.get(p) for p in before} == before and not failed.exists()
+        new = [p for p in after if p not in before]  # an mp4 written whole before the gif
+        assert all(after[p] and ".partial" not in p.name for p in new), new
     finally:
         subprocess.run(["umount", "-l", str(mount)], capture_output=True)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 import signal
-import sys
 import threading
 from pathlib import Path
 
@@ -127,13 +126,8 @@ class _StopRequest:
                     if count >= 2:
                         name = signal.Signals(signum).name
                         where = f"; continue with --resume {self.folder}" if self.folder else ""
-                        try:
-                            sys.stdout.flush()
-                            sys.stderr.write(f"{self.prog}: stopped at once by a second "
-                                             f"{name}{where}\n")
-                            sys.stderr.flush()
-                        finally:
-                            os._exit(128 + signum)
+                        _stops.exit_now(f"{self.prog}: stopped at once by a second "
+                                        f"{name}{where}", 128 + signum)
         finally:
             os.close(read)
 
