@@ -20,6 +20,8 @@ from typing import Annotated, Literal, NoReturn, Optional
 import tyro
 
 from pinojax._tyro import one_line
+from pinojax.jax_setup import (DEFAULT_COMPILE_CACHE, enable_compile_cache,  # noqa: F401
+                               init_distributed)
 from pinojax.config import RunConfig
 
 #: How every command line here is generated from the config dataclasses: nested fields keep
@@ -101,6 +103,44 @@ def fail(prog: str, message: str) -> NoReturn:
     raise SystemExit(2)
 
 
+def exit_process(status) -> NoReturn:
+    """End a command-line program with `status` (an int, None for 0, or a message for 1, as
+    `sys.exit` takes): at once (os._exit, stdout and stderr flushed) while a run's warm-up
+    thread is still compiling (`pinojax.runner.warm_up`), so that the interpreter neither waits
+    for it nor exits under it; else as `sys.exit` does."""
+    import threading
+
+    if isinstance(status, str):
+        print(status, file=sys.stderr)
+        status = 1
+    status = 0 if status is None else int(status)
+    if any(t.name == "pinojax-warm-up" and t.is_alive() for t in threading.enumerate()):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
+def run_program(main, prog: str | None = None) -> NoReturn:
+    """`main()` of a command-line program, then `exit_process` with its status. SIGINT and
+    SIGTERM outside a run end it at once with one line naming `prog` (by default coevolve for
+    `coevolve_main`, else the script's name) and 128 + the signal's number
+    (`pinojax._stops`)."""
+    from pinojax import _stops
+
+    if prog is None:
+        coevolve = main is coevolve_main or sys.argv[1:2] == ["coevolve"]
+        prog = "coevolve" if coevolve else Path(sys.argv[0]).stem.replace("__main__",
+                                                                          "pinojax")
+    _stops.catch(prog)
+    try:
+        status = main()
+    except SystemExit as exit_:
+        status = exit_.code
+    _stops.saying(" as it ended")
+    exit_process(status)
+
+
 def parse_or_exit(cls, argv=None, *, prog: str, default=None):
     """`parse` of `argv` (default: sys.argv[1:]), exiting with status 2 and one line if bad."""
     try:
@@ -108,45 +148,6 @@ def parse_or_exit(cls, argv=None, *, prog: str, default=None):
                      prog=prog)
     except UsageError as error:
         fail(prog, str(error))
-
-
-#: Where compiled XLA programs are kept between runs, unless $JAX_COMPILATION_CACHE_DIR says.
-DEFAULT_COMPILE_CACHE = Path("~/.cache/pinojax/xla")
-
-
-def enable_compile_cache(folder: str | None = None) -> None:
-    """Turn on JAX's persistent compilation cache, so that a resume or another run of the same
-    setting loads the compiled generation step from disk instead of compiling it again.
-
-    The cache lives in `folder`, else $JAX_COMPILATION_CACHE_DIR, else DEFAULT_COMPILE_CACHE.
-    """
-    import jax
-
-    folder = folder or os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(
-        DEFAULT_COMPILE_CACHE.expanduser())
-    jax.config.update("jax_compilation_cache_dir", folder)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-
-
-def init_distributed(coordinator: str | None = None, num_processes: int | None = None,
-                     process_id: int | None = None) -> None:
-    """Join a multi-process JAX run (`jax.distributed.initialize`); call before any JAX work.
-
-    Arguments left None are detected from the cluster environment (SLURM, Open MPI). On CPU the
-    processes exchange data through gloo.
-    """
-    import jax
-
-    if num_processes is not None and num_processes < 1:
-        raise ValueError(f"--num-processes must be at least 1, got {num_processes}")
-    if process_id is not None and num_processes is not None and not 0 <= process_id < num_processes:
-        raise ValueError(f"--process-id must be in [0, {num_processes}), got {process_id}")
-    jax.config.update("jax_cpu_collectives_implementation", "gloo")
-    try:
-        jax.distributed.initialize(coordinator, num_processes, process_id)
-    except (RuntimeError, ValueError) as error:
-        message = " ".join(str(error).split())
-        raise ValueError(f"cannot join the multi-process run: {message[:300]}") from None
 
 
 def command_type(presets: dict):
@@ -264,7 +265,10 @@ def with_islands(config: RunConfig, islands: int | None, *,
 
 def coevolve_main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    from pinojax import _stops
+
     prog = "coevolve"
+    _stops.saying(" before the run began: nothing was written")
     try:
         args = parse_coevolve(argv)
         if args.describe_genome:
@@ -292,10 +296,11 @@ def coevolve_main(argv=None) -> int:
             out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
         folder = runner.run(config, out, problem=problems.make(config),
                             resume=args.resume is not None,
-                            progress=not args.no_progress, render=not args.no_render)
+                            progress=not args.no_progress, render=not args.no_render,
+                            prog=prog)
     except (UsageError, ValueError, OSError) as error:
         fail(prog, str(error))
-    except KeyboardInterrupt:  # a second Ctrl-C, or one before the loop began
+    except KeyboardInterrupt:  # a Ctrl-C before the run handles signals (in a notebook)
         print(f"{prog}: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
     except Exception as error:

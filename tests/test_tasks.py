@@ -41,27 +41,17 @@ ROBOT_WORDS = ("biped", "gait", "walk", "filmstrip", "stride", "qpos", "upper_bo
                "shank", "lengths_m")
 #: The generic modules: the evolution loop, its settings, command line, cache and files.
 GENERIC = ("evolve.py", "config.py", "cli.py", "_tyro.py", "_fields.py", "_faults.py",
-           "program_cache.py", "runner*.py", "io/**/*.py", "ga/**/*.py")
-#: Modules being split by concern, which still hold the robot tasks' show and its sizes.
-SPLITTING = {"runner.py": "the run loop, its devices, warm-up and results phase are to be split "
-                          "by concern", "io/results.py": "the run folder's files are to be "
-                          "split by concern, the robot tasks' show to move to their base"}
+           "_stops.py", "jax_setup.py", "program_cache.py", "runner/**/*.py", "io/**/*.py",
+           "ga/**/*.py")
 
 
 def _generic_files() -> list[Path]:
     return sorted({f for pattern in GENERIC for f in (ROOT / "pinojax").glob(pattern)})
 
 
-def _splitting(files, splitting=tuple(SPLITTING)) -> list:
-    """`files` as pytest params, those of the modules `splitting` (still being split) marked
-    xfail (not strict)."""
-    params = []
-    for f in files:
-        name = str(f.relative_to(ROOT / "pinojax"))
-        marks = ([pytest.mark.xfail(reason=SPLITTING[name], strict=False)]
-                 if name in splitting else [])
-        params.append(pytest.param(f, id=name, marks=marks))
-    return params
+def _params(files) -> list:
+    """`files` as pytest params, each named by its path in the package."""
+    return [pytest.param(f, id=str(f.relative_to(ROOT / "pinojax"))) for f in files]
 
 
 def _docstrings(tree) -> set[int]:
@@ -109,11 +99,11 @@ def _imports(tree) -> set[str]:
 
 def test_the_guard_covers_every_generic_module():
     names = {str(f.relative_to(ROOT / "pinojax")) for f in _generic_files()}
-    assert {"evolve.py", "config.py", "cli.py", "program_cache.py", "runner.py",
+    assert {"evolve.py", "config.py", "cli.py", "program_cache.py", "runner/loop.py",
             "io/results.py", "io/checkpoint.py", "ga/algorithms.py", "ga/strategies.py"} <= names
 
 
-@pytest.mark.parametrize("path", _splitting(_generic_files(), ()))
+@pytest.mark.parametrize("path", _params(_generic_files()))
 def test_a_generic_module_imports_neither_the_engine_nor_a_task(path):
     """Only the command line reaches the task registry (pinojax.problems), and no generic module
     the engine or a task package (pinojax.problems.<task>)."""
@@ -125,7 +115,7 @@ def test_a_generic_module_imports_neither_the_engine_nor_a_task(path):
     assert refused == []
 
 
-@pytest.mark.parametrize("path", _splitting(_generic_files(), ("io/results.py",)))
+@pytest.mark.parametrize("path", _params(_generic_files()))
 def test_a_generic_module_names_no_robot_quantity(path):
     found = [f"{line}: {text!r}" for line, text in _names_and_strings(ast.parse(path.read_text()))
              for word in ROBOT_WORDS if re.search(rf"(?<![a-z]){word}", text.lower())]
@@ -143,7 +133,7 @@ def test_the_word_guard_reads_code_not_documentation():
 MODULE_LINES, FUNCTION_LINES = 400, 80
 
 
-@pytest.mark.parametrize("path", _splitting(sorted((ROOT / "pinojax").rglob("*.py"))))
+@pytest.mark.parametrize("path", _params(sorted((ROOT / "pinojax").rglob("*.py"))))
 def test_no_module_is_over_400_lines_nor_a_function_over_80(path):
     text = path.read_text()
     long = [f"{node.name}: {node.end_lineno - node.lineno + 1} lines"

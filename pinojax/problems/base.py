@@ -61,8 +61,8 @@ class Problem(Protocol):
     # best/genome.json when a run ends (without it, the best score); front_summary(rows) -> str,
     # what it adds to its line on a multi-objective run's front (pareto.csv's rows);
     # front_kept and front_label, the names of pareto.csv columns (of `describe`): the members
-    # whose boolean `front_kept` is true are also written to front/member-<i>/, and
-    # `front_label` labels the points of figures/pareto.png.
+    # whose boolean `front_kept` is true are also written to front/member-<i>/ (the first of
+    # them to `front_kept_end` too), and `front_label` labels the points of figures/pareto.png.
 
     # Optional: program_settings() -> dict, JSON-able, of everything beyond `fingerprint()`,
     # `objectives` and the input shapes that shapes the traced generation step (the simulation's

@@ -38,6 +38,28 @@ from pinojax.robots import Layout, Robot
 from pinojax.engine.sim_config import SimConfig
 
 
+#: What a robot's `show` draws of best/ (videos, filmstrips, the joint plot, the C-engine
+#: replay), relative to the run folder. Written again, best/ may hold another genome, so the
+#: results phase removes these (`RobotProblem.shown`, until `show` draws them again): a folder
+#: never shows a robot that best/ does not hold.
+VIDEO, GIF = "videos/best.mp4", "videos/best.gif"
+FILMSTRIP, KNEE_FILMSTRIP = "figures/filmstrip.png", "figures/knee_filmstrip.png"
+STRIDE_FILMSTRIP = "figures/stride.png"
+JOINTS = "figures/joints.png"
+REPLAY = "replay.json"
+TRAJECTORY_ARRAYS = ("time_s", "qpos", "alive")
+"""What a robot's trajectory.npz holds at least (`pinojax.io.results.load_trajectory`)."""
+"""The C-engine replay's report, beside the genome it replays (best/ or front/knee/)."""
+#: A multi-objective run's front members written as best/ is (`pinojax.io.front`): the knee
+#: point, the walker of the highest first objective, and the member of the lowest (the trivial
+#: end), each with the filmstrip `show` draws of it.
+FRONT_ENDS = {"front/knee": KNEE_FILMSTRIP,
+              "front/walking_end": "figures/walking_end_filmstrip.png",
+              "front/trivial_end": "figures/trivial_end_filmstrip.png"}
+SHOWN = (VIDEO, GIF, FILMSTRIP, STRIDE_FILMSTRIP, *FRONT_ENDS.values(), JOINTS,
+         f"best/{REPLAY}")
+
+
 class RobotProblem:
     """The members of `pinojax.problems.base.Problem` that every MJX robot problem shares."""
 
@@ -47,6 +69,8 @@ class RobotProblem:
 
     native_objectives: tuple[str, ...] = tuple(objectives.REGISTRY)
     """The objectives the C engine's replay can score (`pinojax.engine.replay.native_episode`)."""
+    shown: tuple[str, ...] = SHOWN
+    """What `show` draws of best/, removed when the results are written again."""
     varies_friction: bool = True
     """Whether the conditions of an evaluation may scale the floor's friction
     (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""
@@ -296,6 +320,8 @@ class RobotProblem:
 
     front_kept = "walks"
     """pareto.csv's boolean column whose members `write_front` also writes to front/."""
+    front_kept_end = "front/walking_end"
+    """Where `write_front` writes the first member kept (of the highest first objective)."""
     front_label = "gait"
     """pareto.csv's column that labels the points of the front's figure."""
 
