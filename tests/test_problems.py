@@ -243,6 +243,7 @@ def test_a_front_is_written_as_distinct_designs_with_their_gait_and_walkers(tmp_
 
     class Walkers(ZDT1):
         front_kept, front_label = "walks", "gait"  # the columns write_front reads
+        front_kept_end = "walking_end"  # where it writes the first member kept
 
         def describe(self, genes):
             walks = np.asarray(genes)[:, 0] > 0.5

@@ -25,8 +25,8 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     """pareto.csv (the front's distinct designs sorted by the first objective, with the
     problem's `describe` columns), figures/pareto.png, and in front/ the members written as
     `Problem.write_solution` writes a genome: knee/ (the knee point), trivial_end/, the first
-    member kept (in the problem's `front_kept_end`, else front/first_kept/) and member-<i>/ for every
-    member kept: whose `describe` column named by the problem's `front_kept` is true (i: its
+    member kept (front/<the problem's `front_kept_end`, else first_kept>/) and member-<i>/ for
+    every member kept: whose `describe` column named by the problem's `front_kept` is true (i: its
     row in pareto.csv), of one seed's final non-dominated set (F, G), (F, K). The problem's
     `front_label` column, if any, labels the points of figures/pareto.png."""
     from pinojax.viz import plots
@@ -57,7 +57,7 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     kept = np.asarray(columns.get(kept_column, np.zeros(len(rows), bool)), bool)
     members = {"front/knee": knee, "front/trivial_end": len(rows) - 1}
     if kept.any():  # rows run from high to low
-        members[getattr(problem, "front_kept_end", "front/first_kept")] = int(np.argmax(kept))
+        members[f"front/{getattr(problem, 'front_kept_end', 'first_kept')}"] = int(np.argmax(kept))
     members.update({f"front/member-{i}": i for i in np.flatnonzero(kept)})
     for name, i in members.items():
         problem.write_solution(folder / name, genomes[i], fitness[i], seed=seed)

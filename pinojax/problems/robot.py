@@ -320,8 +320,9 @@ class RobotProblem:
 
     front_kept = "walks"
     """pareto.csv's boolean column whose members `write_front` also writes to front/."""
-    front_kept_end = "front/walking_end"
-    """Where `write_front` writes the first member kept (of the highest first objective)."""
+    front_kept_end = "walking_end"
+    """The folder in front/ where `write_front` writes the first member kept (of the highest
+    first objective)."""
     front_label = "gait"
     """pareto.csv's column that labels the points of the front's figure."""
 
