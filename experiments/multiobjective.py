@@ -96,7 +96,7 @@ def export(run_dir: Path, out: Path, name: str, log=print) -> list[dict]:
         for end in ("knee", "walking_end", "trivial_end"):
             if (folder / "front" / end / "genome.json").is_file():
                 run = show.load_run(run_dir, str(relative / "front" / end))
-                show.write_filmstrip(run, target / f"{end}_filmstrip.png")
+                show.write_filmstrip(run, target / f"{end}_filmstrip.png", folder=target)
         with (folder / results.PARETO).open(newline="") as f:
             front = list(csv.DictReader(f))
         row = {"run": name, "seed": seed, "front": len(front),

@@ -66,7 +66,6 @@ def episode(job: tuple) -> dict:
     rough seed, rough draws)) -> its row."""
     from pinojax import problems
     from pinojax.engine import gait
-    from pinojax.config import RunConfig
     from pinojax.engine import mjcf
     from pinojax.engine.rollout import Push
     from pinojax.engine.sim_config import SimConfig
@@ -80,12 +79,12 @@ def episode(job: tuple) -> dict:
     except KeyError:  # an MJCF written before the settings were recorded in it: the defaults
         sim = SimConfig()
     sim = dataclasses.replace(sim, episode_s=episode_s)
-    problem = problems.make(RunConfig(sim=sim, problem=problem_name))
+    problem = problems.make(dataclasses.replace(problems.presets(problem_name)["default"], sim=sim))
     masses = elevation = None
     if condition.startswith(ROUGH):  # the same robot.xml, on the rough floor instead
         direction, slope_sign = None, 0
         sim = dataclasses.replace(sim, rough_max_m=rough_m)
-        problem = problems.make(RunConfig(sim=sim, problem=problem_name))
+        problem = problems.make(dataclasses.replace(problems.presets(problem_name)["default"], sim=sim))
         model = problem.native_model(np.asarray(genome["genes"]))
         grid = problem.layout.floor
         elevation = rough_draws(grid, rough_count, rough_m, rough_seed)[int(condition.split()[1])]

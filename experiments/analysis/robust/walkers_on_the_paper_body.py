@@ -7,7 +7,7 @@ from pinojax.engine import replay
 from pinojax.config import RunConfig
 from pinojax.engine.sim_config import SimConfig
 sim = SimConfig()
-body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body"))
+body = problems.make(RunConfig(sim=sim, problem="coevolution_paper_body", objectives=("walk",)))
 rows = []
 for k in range(8):
     genes = np.asarray(json.loads(Path(f"experiments/results/B-walking/walkers/seed-{k}/genome.json").read_text())["genes"])

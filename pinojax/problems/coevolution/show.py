@@ -162,14 +162,14 @@ def write_videos(run: Run, gif: bool = True) -> dict:
     return out
 
 
-def write_filmstrip(run: Run, path=None) -> str:
-    """8 evenly spaced frames of the walked part (first and stop sample included), each labelled
-    with its time, side by side in one PNG (fig. 8); default path figures/filmstrip.png."""
+def write_filmstrip(run: Run, path=None, folder=None) -> str:
+    """8 frames of the walked part, labelled with their times, in one PNG (fig. 8) at `path`
+    (figures/filmstrip.png) inside `folder` (the run's; an export names its own)."""
     from pinojax.viz import render
 
     t = run.trajectory
-    path = run.folder / robot.FILMSTRIP if path is None else path
-    with inside.atomic_output(run.folder, path) as partial:
+    path, folder = path or run.folder / robot.FILMSTRIP, folder or run.folder
+    with inside.atomic_output(folder, path) as partial:
         render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], partial,
                                  num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
                                  track_body=TRACK_BODY)
