@@ -1,7 +1,9 @@
 """Smoke test of experiments/perf/benchmark.py: the tiniest run writes positive numbers to JSON.
 
-It compiles its own rollout (population 2, 20 steps; about 25 s on a 2-core CPU, most of it
-compiling) and shares no compiled program with other tests.
+The profile's test comes first and compiles the rollout of population 3 over 20 steps afresh
+(its kernels need the program's own names); the tiny benchmark then runs that program, loaded
+from the run's persistent compilation cache (whose key ignores names), instead of compiling it
+a second time.
 """
 
 import json
@@ -28,14 +30,67 @@ def benchmark():
     del sys.modules[module.__name__]
 
 
+@pytest.fixture(scope="module")
+def profile_step():
+    module = load_experiment("profile_step")
+    yield module
+    del sys.modules[module.__name__]
+
+
+def test_stages_come_from_the_name_stack(profile_step):
+    step = "jit(evaluate)/rollout/while/body/vmap()/while/body/closed_call/while/body/"
+    assert profile_step.stage_of(step + "step/forward/solve/while/body/add") == "solver"
+    assert profile_step.stage_of(step + "step/forward/fwd_position/collision/min") == (
+        "collision")
+    # factor_m inside the integrator is the integrator's, not the mass matrix's.
+    assert profile_step.stage_of(step + "step/euler/factor_m/mul") == "integrator"
+    assert profile_step.stage_of(step + "step/forward/fwd_position/crb/mul") == "mass matrix"
+    assert profile_step.stage_of(step + "controller/tanh") == "controller"
+    assert profile_step.stage_of(step + "closed_call") == profile_step.PLUMBING
+    # The episode's first mjx.forward is outside the step loop.
+    assert profile_step.stage_of("jit(evaluate)/vmap(forward)/solve/mul") == (
+        profile_step.OUTSIDE)
+
+
+def test_instructions_without_a_name_stack_take_their_operands(profile_step):
+    hlo = """
+      %fusion.1 = f32[4]{0} fusion(%p.0), kind=kLoop, metadata={op_name="a/step/euler/mul"}
+      %copy.2 = f32[4]{0} copy(%fusion.1)
+      ROOT %dot.3 = f32[] dot(%copy.2, %copy.2), lhs_contracting_dims={0}
+    """
+    names = profile_step.instruction_names(hlo)
+    assert names["fusion.1"] == names["copy.2"] == names["dot.3"] == "a/step/euler/mul"
+    assert names["copy_2"] == "a/step/euler/mul"  # the form GPU kernel names take
+    assert "p.0" not in names
+
+
+def test_profile_counts_the_kernels_of_a_step(profile_step, tmp_path, capsys):
+    # Population 3: a program no test before this one compiles. In this process the persistent
+    # cache is already on, and a program cached by another test would lack the profile's names;
+    # the tiny benchmark below loads this one.
+    path = tmp_path / "profile.json"
+    with jax.debug_key_reuse(True):
+        result = profile_step.main(["--pop", "3", "--episode-s", "0.02", "--json", str(path)])
+    assert json.loads(path.read_text())["physics_steps"] == 20
+    stages = result["stages"]
+    for stage in ("solver", "kinematics", "collision", "controller", "metrics"):
+        assert stages[stage]["kernels_per_step"] > 0, stage
+    assert result["kernels_per_step"] == pytest.approx(
+        sum(row["kernels_per_step"] for row in stages.values()))
+    assert result["kernels_outside_step_loop"] > 0
+    assert sum(row["share_of_kernel_time"] for row in stages.values()) == pytest.approx(1.0)
+    assert "kernels per physics step" in capsys.readouterr().out
+
+
 def test_tiny_run_writes_positive_throughput(benchmark, tmp_path, capsys):
     path = tmp_path / "bench.json"
     with jax.debug_key_reuse(True):
-        benchmark.main(["--sizes", "2", "--episode-s", "0.02", "--repeats", "1",
+        # The profile's population and episode: its program, from the persistent cache
+        benchmark.main(["--sizes", "3", "--episode-s", "0.02", "--repeats", "1",
                         "--json", str(path)])
     report = json.loads(path.read_text())
     (row,) = report["results"]
-    assert row["robots"] == 2
+    assert row["robots"] == 3
     for engine in ("mjx", "native"):
         assert row[engine]["status"] == "ok"
         assert row[engine]["steps_per_s"] > 0
@@ -81,57 +136,6 @@ def test_foreign_population_exits_with_one_line(benchmark, tmp_path, capsys):
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         f"benchmark.py: error: --population: {tmp_path / 'population.json'} holds genomes of "
         "another layout than this problem's")
-
-
-@pytest.fixture(scope="module")
-def profile_step():
-    module = load_experiment("profile_step")
-    yield module
-    del sys.modules[module.__name__]
-
-
-def test_stages_come_from_the_name_stack(profile_step):
-    step = "jit(evaluate)/rollout/while/body/vmap()/while/body/closed_call/while/body/"
-    assert profile_step.stage_of(step + "step/forward/solve/while/body/add") == "solver"
-    assert profile_step.stage_of(step + "step/forward/fwd_position/collision/min") == (
-        "collision")
-    # factor_m inside the integrator is the integrator's, not the mass matrix's.
-    assert profile_step.stage_of(step + "step/euler/factor_m/mul") == "integrator"
-    assert profile_step.stage_of(step + "step/forward/fwd_position/crb/mul") == "mass matrix"
-    assert profile_step.stage_of(step + "controller/tanh") == "controller"
-    assert profile_step.stage_of(step + "closed_call") == profile_step.PLUMBING
-    # The episode's first mjx.forward is outside the step loop.
-    assert profile_step.stage_of("jit(evaluate)/vmap(forward)/solve/mul") == (
-        profile_step.OUTSIDE)
-
-
-def test_instructions_without_a_name_stack_take_their_operands(profile_step):
-    hlo = """
-      %fusion.1 = f32[4]{0} fusion(%p.0), kind=kLoop, metadata={op_name="a/step/euler/mul"}
-      %copy.2 = f32[4]{0} copy(%fusion.1)
-      ROOT %dot.3 = f32[] dot(%copy.2, %copy.2), lhs_contracting_dims={0}
-    """
-    names = profile_step.instruction_names(hlo)
-    assert names["fusion.1"] == names["copy.2"] == names["dot.3"] == "a/step/euler/mul"
-    assert names["copy_2"] == "a/step/euler/mul"  # the form GPU kernel names take
-    assert "p.0" not in names
-
-
-def test_profile_counts_the_kernels_of_a_step(profile_step, tmp_path, capsys):
-    # Population 3: a program no other test compiles. In this process the persistent cache is
-    # already on, and a program cached by the benchmark's test would lack the profile's names.
-    path = tmp_path / "profile.json"
-    with jax.debug_key_reuse(True):
-        result = profile_step.main(["--pop", "3", "--episode-s", "0.02", "--json", str(path)])
-    assert json.loads(path.read_text())["physics_steps"] == 20
-    stages = result["stages"]
-    for stage in ("solver", "kinematics", "collision", "controller", "metrics"):
-        assert stages[stage]["kernels_per_step"] > 0, stage
-    assert result["kernels_per_step"] == pytest.approx(
-        sum(row["kernels_per_step"] for row in stages.values()))
-    assert result["kernels_outside_step_loop"] > 0
-    assert sum(row["share_of_kernel_time"] for row in stages.values()) == pytest.approx(1.0)
-    assert "kernels per physics step" in capsys.readouterr().out
 
 
 def test_first_walker_sums_generation_times_up_to_the_first_walker(tmp_path, capsys):
