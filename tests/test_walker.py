@@ -2,12 +2,10 @@
 and in the C engine (float64): a regression test of the model, start, controller and gait."""
 
 import json
-import os
 import pathlib
-import subprocess
-import sys
 
 import mujoco
+import numpy as np
 import pytest
 
 from pinojax.engine import replay
@@ -18,22 +16,8 @@ from pinojax.engine.sim_config import SimConfig
 WALKER = (pathlib.Path(__file__).resolve().parents[1]
           / "experiments/results/B-walking/walkers/seed-0")
 
-MJX_FLOAT32 = """
-import json, sys
-import jax.numpy as jnp
-from pinojax.engine import gait
-from pinojax.problems.coevolution import CoevolutionProblem
-from pinojax.engine.sim_config import SimConfig
-genes = json.load(open(sys.argv[1]))["genes"]
-problem = CoevolutionProblem(SimConfig())
-record, metrics = problem.jit_trajectory(jnp.asarray(genes, jnp.float32))
-print(json.dumps({"dtype": str(record["qpos"].dtype), "walks": bool(gait.walks(metrics, problem.sim)),
-                  "steps": int(metrics.steps), "distance_m": float(metrics.distance_m),
-                  "time_alive_s": float(metrics.time_alive_s), "fell": bool(metrics.fell)}))
-"""
 
-
-# The committed walker's 5-s episodes, in a second process too: deselect with -m "not slow".
+# The committed walker's 5-s episodes: deselect with -m "not slow".
 pytestmark = pytest.mark.slow
 
 
@@ -60,10 +44,18 @@ def test_walks_in_the_c_engine(walker):
 
 
 def test_walks_in_mjx_float32(walker):
-    env = dict(os.environ, JAX_ENABLE_X64="0")  # the suite runs in float64; the runs do not
-    out = subprocess.run([sys.executable, "-c", MJX_FLOAT32, str(WALKER / "genome.json")],
-                         capture_output=True, text=True, env=env, timeout=600, check=True)
-    result = json.loads(out.stdout.strip().splitlines()[-1])
-    assert result["dtype"] == "float32"
-    assert result["walks"] and not result["fell"], result
-    assert result["distance_m"] == pytest.approx(walker["episode"]["distance_m"], rel=0.05)
+    """The suite runs in float64; the runs do not. In this process, with x64 off for the problem's
+    construction and its call (as `test_evolve`'s float32 step), the model, genes and episode
+    are float32, with no second process to start and import JAX and MuJoCo in."""
+    import jax
+
+    from pinojax.engine import gait
+    from pinojax.problems.coevolution import CoevolutionProblem
+
+    with jax.enable_x64(False):
+        problem = CoevolutionProblem(SimConfig())
+        record, metrics = problem.jit_trajectory(jax.numpy.asarray(walker["genes"], np.float32))
+        walks = bool(gait.walks(metrics, problem.sim))
+    assert record["qpos"].dtype == np.float32 and metrics.distance_m.dtype == np.float32
+    assert walks and not bool(metrics.fell), metrics
+    assert float(metrics.distance_m) == pytest.approx(walker["episode"]["distance_m"], rel=0.05)
