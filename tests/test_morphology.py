@@ -1,4 +1,3 @@
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -10,7 +9,9 @@ from pinojax.robots import BIPED10, biped10, get
 
 @pytest.fixture(scope="module")
 def edit_fn(biped, nominal_mjx):
-    return jax.jit(lambda lengths: edit_model(nominal_mjx, biped["index"], lengths))
+    """conftest's jitted edit, the model an argument (not a constant baked into the program):
+    the program test_physics compiles too, so the run's persistent cache shares it."""
+    return lambda lengths: edit_model(nominal_mjx, biped["index"], lengths)
 
 
 def random_lengths(rng):
@@ -46,11 +47,13 @@ def test_derived_constants_change_with_lengths(edit_fn):
 
 
 def test_batched_models_carry_each_genome(biped, nominal_mjx):
-    lengths = jnp.array([biped10.lengths_from_leg(0.1, 0.08), biped10.lengths_from_leg(0.2, 0.15)])
+    # Five robots: the batch shape of test_physics's `batches`, whose compiled build this shares
+    rng = np.random.default_rng(5)
+    lengths = jnp.array([random_lengths(rng) for _ in range(5)])
     models, in_axes = build_models(nominal_mjx, biped["index"], lengths)
-    assert models.body_mass.shape == (2, nominal_mjx.nbody)
+    assert models.body_mass.shape == (5, nominal_mjx.nbody)
     assert in_axes.body_mass == 0 and in_axes.geom_friction is None
-    for k in range(2):
+    for k in range(5):
         ref = BIPED10.compile(tuple(np.asarray(lengths[k])))
         np.testing.assert_allclose(models.body_subtreemass[k], ref.body_subtreemass, rtol=1e-9)
 
