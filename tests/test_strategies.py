@@ -67,13 +67,15 @@ def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
     flags = [*plugin, "--pop", "8", "--algorithm", algorithm,
              "--checkpoint-every", "2", "--no-progress", "--no-compile-cache"]
     whole, split = tmp_path / "whole", tmp_path / "split"
-    assert cli.coevolve_main([*flags, "--generations", "7", "--out", str(whole)]) == 0
+    # Five generations: the split run stops off the checkpoint cadence (at 3), and the resumed
+    # one saves on it (at 4) and at its end
+    assert cli.coevolve_main([*flags, "--generations", "5", "--out", str(whole)]) == 0
     assert cli.coevolve_main([*flags, "--generations", "3", "--out", str(split)]) == 0
     # (a problem with presets of its own, named again on the resume's command line)
-    assert cli.coevolve_main(["--resume", str(split), *plugin, "--generations", "7",
+    assert cli.coevolve_main(["--resume", str(split), *plugin, "--generations", "5",
                               "--no-progress", "--no-compile-cache"]) == 0
     rows = _history(whole)
-    assert len(rows) == 7 and rows == _history(split)
+    assert len(rows) == 5 and rows == _history(split)
     # The strategy improves on the random first generation
     assert float(rows[-1]["fitness/best"]) > float(rows[0]["fitness/best"])
     assert (whole / "best" / "genome.json").read_text() == (
