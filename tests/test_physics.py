@@ -108,7 +108,8 @@ def test_link_masses_are_replayed_as_simulated(biped, nominal_mjx, trajectory_fn
     edited = edit_model(nominal_mjx, biped["index"], jnp.array(LENGTHS))
     scale = np.random.default_rng(0).uniform(0.9, 1.1, edited.nbody)
     scale[0] = 1.0
-    models, axes = jitted_massed(edited, jnp.asarray(scale)[None])
+    # Two rows (the second unscaled), as test_conditions' batch: its compiled randomize is shared
+    models, axes = jitted_massed(edited, jnp.stack([jnp.asarray(scale), jnp.ones(edited.nbody)]))
     heavy = rollout._take(models, axes, 0)
     native_model = BIPED10.compile(LENGTHS)
     replay.scale_masses(native_model, scale)
