@@ -624,12 +624,12 @@ def test_a_robot_xml_may_read_no_file_outside_its_run_folder(tmp_path, xml):
 def test_pino_controller_export_refuses_a_seed_that_names_a_path(tmp_path, capsys):
     from conftest import load_experiment
 
-    from pinojax.config import RunConfig
+    from pinojax import problems
     from pinojax.io import results
 
     run, out = tmp_path / "run", tmp_path / "out"
     (run / "best").mkdir(parents=True)
-    results.write_config(run, RunConfig(problem="pino_controller").to_dict())
+    results.write_config(run, problems.presets("pino_controller")["default"].to_dict())
     (run / "best" / "genome.json").write_text(json.dumps({"seed": "x/../../../victim"}))
     script = load_experiment("pino_controller")
     assert script.main(["--export", str(run), "--out", str(out)]) == 2
