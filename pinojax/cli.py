@@ -20,8 +20,7 @@ from typing import Annotated, Literal, NoReturn, Optional
 import tyro
 
 from pinojax._tyro import one_line
-from pinojax.jax_setup import (DEFAULT_COMPILE_CACHE, enable_compile_cache,  # noqa: F401
-                               init_distributed)
+from pinojax.jax_setup import enable_compile_cache, init_distributed
 from pinojax.config import RunConfig
 
 #: How every command line here is generated from the config dataclasses: nested fields keep

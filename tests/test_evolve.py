@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import load_experiment
-from pinojax import cli, problems, runner
+from pinojax import cli, jax_setup, problems, runner
 from pinojax.config import GAConfig, RunConfig
 from pinojax.engine.sim_config import SimConfig
 from pinojax.io import results
@@ -169,7 +169,7 @@ def test_compile_cache_goes_where_the_environment_says(monkeypatch, tmp_path):
     before = jax.config.jax_compilation_cache_dir
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path))
     try:
-        cli.enable_compile_cache()
+        jax_setup.enable_compile_cache()
         assert jax.config.jax_compilation_cache_dir == str(tmp_path)
     finally:
         jax.config.update("jax_compilation_cache_dir", before)

@@ -53,9 +53,9 @@ def main(argv=None) -> int:
 def _measure(parser, args, log) -> int:
     import jax
 
-    from pinojax import cli, problems, runner
+    from pinojax import jax_setup, problems, runner
     if args.cache:
-        cli.enable_compile_cache(args.cache)  # before anything is compiled
+        jax_setup.enable_compile_cache(args.cache)  # before anything is compiled
     else:  # a cache named by $JAX_COMPILATION_CACHE_DIR would turn a cold compile into a hit
         jax.config.update("jax_enable_compilation_cache", False)
     from pinojax.io.results import versions
