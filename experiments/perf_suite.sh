@@ -36,6 +36,9 @@
 #           them, experiment A at table 1 (`pino`, experiments/pino_controller.py --preset
 #           paper --seeds 4; the comparison with the hand-designed gait after it stops), into
 #           pino.tgz.
+# fronts    experiment C's four runs of `together` at once, population $FRONT_POP (default 64)
+#           for $GENERATIONS generations (default 300), --seeds 2 each (MULTIOBJECTIVE.md's
+#           pop64 fronts: FRONT_POP=64 GENERATIONS=60).
 # pino      experiment A alone, as in `together` (the GPU to itself).
 # levers    batch compaction: the benchmark at 1000 and 3200 robots with falls and stalls on
 #           (an evolved population of 100 with a few walkers, repeated; 5 s episodes), without
@@ -111,9 +114,9 @@ together_run() {  # name, then coevolve flags of a new run (300 generations unti
     args=(--resume "$run")
   fi
   local limit=$(( ${STOP_AT:-500} - SECONDS ))
-  echo "== $name: coevolve ${args[*]} --generations 300 for at most $limit s"
+  echo "== $name: coevolve ${args[*]} --generations ${GENERATIONS:-300} for at most $limit s"
   XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout -s TERM -k 120 "$limit" $py experiments/coevolve.py \
-    "${args[@]}" --generations 300 --no-progress > "$out/$name.log" 2>&1
+    "${args[@]}" --generations "${GENERATIONS:-300}" --no-progress > "$out/$name.log" 2>&1
   echo "== $name: exit $? after $SECONDS s; $(tail -n 1 "$run/history.csv" | cut -c1-60)"
   tar czf "$out/$name.tgz" --exclude=videos -C "$run" .
 }
@@ -194,6 +197,16 @@ for part in "$@"; do
       together_run c2_nsga2 --no-render --pop 100 --seeds 2 --objectives walk_distance,stability \
         --algorithm nsga2 &
       pino_run &
+      wait
+      ;;
+    fronts)
+      for calc in "c1 efficiency" "c2 stability"; do
+        read -r name objective <<< "$calc"
+        for algorithm in vega nsga2; do
+          together_run "${name}_$algorithm" --no-render --pop "${FRONT_POP:-64}" --seeds 2 \
+            --objectives "walk_distance,$objective" --algorithm $algorithm &
+        done
+      done
       wait
       ;;
     pino) pino_run ;;
