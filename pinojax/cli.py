@@ -323,12 +323,9 @@ def _print_summary(folder: Path, config: RunConfig) -> None:
     if front.is_file():  # a multi-objective run
         with front.open(newline="") as f:
             rows = list(csv.DictReader(f))
-        extra = problem.front_summary(rows) if hasattr(problem, "front_summary") else ""
-        print(f"final front: {len(rows)} distinct non-dominated designs{extra} ({front})")
-    if hasattr(problem, "summary_lines"):
-        print("\n".join(problem.summary_lines(best)))
-    else:  # the best score
-        print(f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})")
+        print(f"final front: {len(rows)} distinct non-dominated designs"
+              f"{problem.front_summary(rows)} ({front})")
+    print("\n".join(problem.summary_lines(best)))
     selection = folder / "best" / "selection.csv"
     if selection.is_file():
         with selection.open(newline="") as f:

@@ -9,8 +9,8 @@ computes the same bits whether its program was traced now or earlier. The folder
 the compilation cache is (a stored file is unpickled): keep it the user's own.
 
 A stored program is only reused under a key of everything its trace read:
-- the problem's `program_settings()` (an opt-in: a problem without it is always traced), its
-  type, name, objectives and `fingerprint()`;
+- the problem's `program_settings()` (an opt-in: a problem whose settings are None, the
+  default, is always traced), its type, name, objectives and `fingerprint()`;
 - the shapes, dtypes and static settings of the step's inputs (population, seeds, GA sizes);
 - the JAX, jaxlib and MuJoCo versions, the platform and device kind, and JAX's configuration;
 - the contents of every Python file that may have shaped it: pinojax's own and every module
@@ -87,7 +87,7 @@ def _distribution_version(name: str) -> str | None:
 
 def program_key(problem, in_tree, in_avals) -> str | None:
     """The stored program's name for this step, or None if it must be traced."""
-    settings = getattr(problem, "program_settings", None)
+    settings = problem.program_settings()
     if settings is None or jax.process_count() > 1:
         return None
     sources = source_digest()
@@ -96,7 +96,7 @@ def program_key(problem, in_tree, in_avals) -> str | None:
     device = jax.devices()[0]
     parts = {
         "problem": [type(problem).__module__, type(problem).__qualname__, problem.name,
-                    list(problem.objectives), problem.fingerprint(), settings()],
+                    list(problem.objectives), problem.fingerprint(), settings],
         "inputs": [str(in_tree), [str(aval) for aval in in_avals]],
         # MuJoCo's only where it is loaded: a problem without it cannot depend on it.
         "versions": [jax.__version__, jaxlib.__version__,

@@ -164,16 +164,14 @@ import numpy as np
 
 from pinojax.config import GAConfig, RunConfig
 from pinojax.genome import GenomeLayout, Segment
+from pinojax.problems import Problem
 
 
-class Quadratic:
+class Quadratic(Problem):
     name = "demo_quadratic"
     genome = GenomeLayout((Segment("x", 3, 0.0, 1.0, "-", "the point"),))
     objectives = ("closeness",)
     hypervolume_reference = (-3.0,)
-
-    def sample_conditions(self, key, count):
-        return None
 
     def evaluate(self, population, conditions=None):
         return jnp.sum((population - 0.25) ** 2, axis=-1)
@@ -187,12 +185,6 @@ class Quadratic:
     def memory_bytes(self, count):
         return 64 * count
 
-    def fingerprint(self):
-        return {"genome": self.genome.fingerprint()}
-
-    def describe(self, genes):
-        return {}
-
     def write_solution(self, folder, genes, fitness, *, seed):
         folder.mkdir(parents=True, exist_ok=True)
         best = {"fitness": float(np.asarray(fitness)[0]), "objective": "closeness",
@@ -202,12 +194,6 @@ class Quadratic:
 
     def summary_lines(self, best):
         return [f"closest point {best['genes']}"]
-
-    def figures(self, out_dir, history):
-        pass
-
-    def show(self, run_dir, *, video=True, log=print):
-        return {}
 
 
 def make(config):

@@ -20,11 +20,12 @@ import numpy as np
 
 from pinojax.ga import non_dominated_mask
 from pinojax.genome import GenomeLayout, Segment
+from pinojax.problems import Problem
 
 GENES = 8
 
 
-class ZDT1:
+class ZDT1(Problem):
     name = "zdt1"
     objectives = ("f1", "f2")
     hypervolume_reference = (-1.0, -1.0)  # the optimal front's hypervolume is 2/3
@@ -34,9 +35,6 @@ class ZDT1:
         self.objectives = tuple(objectives)
         self.hypervolume_reference = (-1.0,) * len(self.objectives)
         self._columns = [ZDT1.objectives.index(name) for name in self.objectives]
-
-    def sample_conditions(self, key, count):
-        return None  # deterministic
 
     def evaluate(self, population, conditions=None):
         f1 = population[:, 0]
@@ -68,9 +66,6 @@ class ZDT1:
                 "f": f.tolist(), "seed": seed, "genes": np.asarray(genes).tolist()}
         (folder / "genome.json").write_text(json.dumps(best, indent=2))
         return best
-
-    def figures(self, out_dir, history):
-        pass
 
     def show(self, run_dir, *, video=True, log=print):
         best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())

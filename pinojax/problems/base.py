@@ -3,14 +3,16 @@
 A problem owns everything task-specific: what the genes mean, how a population is evaluated
 and scored, which history columns a generation adds, what a run folder keeps of the best
 genome, and how it is shown. The loop (`pinojax.evolve`), the runner, the run folder
-(`pinojax.io.results`) and the command line call only these members. Shapes: P genomes,
+(`pinojax.io.results`) and the command line call only the members of `Problem`, the base
+class every problem derives from. Shapes: P genomes,
 G genes, K objectives; the traced methods are called inside the jitted generation step.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Callable
 
 import jax
 import numpy as np
@@ -18,7 +20,13 @@ import numpy as np
 from pinojax.genome import GenomeLayout
 
 
-class Problem(Protocol):
+class Problem:
+    """The base of every problem: the members the loop, the run folder and the command line call,
+    with defaults where a problem may have nothing to say (EvoTorch's `Problem`, Brax's `Env`).
+    A subclass sets `name`, `genome`, `objectives` and `hypervolume_reference` and writes
+    `evaluate`, `fitness` and `write_solution`; it overrides the rest where it has more to say.
+    """
+
     name: str
     """The registered name (config.json's `problem`)."""
     genome: GenomeLayout
@@ -28,62 +36,91 @@ class Problem(Protocol):
     hypervolume_reference: tuple[float, ...]
     """(K,) the point the history's hypervolume of a multi-objective run is measured from:
     every solution worth counting is better than it in each objective."""
+    front_kept: str | None = None
+    """pareto.csv's boolean column (of `describe`) whose true members are also written to
+    front/member-<i>/; None: none are."""
+    front_label: str | None = None
+    """pareto.csv's column (of `describe`) that labels the points of figures/pareto.png."""
 
-    def describe(self, genes) -> dict:
-        """Columns of pareto.csv for genomes (F, G) of a Pareto front (host side): {name: (F,)}
-        of what a user compares them by (decoded body, how the episode ended, ...)."""
+    # -- what the evolution loop calls (traced) ------------------------------------------------
 
     def sample_conditions(self, key: jax.Array, count: int) -> Any:
         """Random conditions of one evaluation of `count` genomes (a pytree with a leading
-        (count,) axis, e.g. the biped's pushes), or None for a deterministic evaluation."""
+        (count,) axis, e.g. a robot's pushes), or None (the default) for a deterministic one."""
+        return None
 
     def evaluate(self, population: jax.Array, conditions: Any) -> Any:
         """Metrics (a pytree with a leading (P,) axis) of a population (P, G)."""
+        raise NotImplementedError
 
     def fitness(self, metrics: Any) -> jax.Array:
         """Fitness (P, K), higher is better; a quarantined genome gets -inf."""
+        raise NotImplementedError
 
     def summary(self, fitness: jax.Array, metrics: Any, population: jax.Array) -> dict:
-        """The problem's history columns of one evaluated generation: {name: scalar}."""
+        """The problem's history columns of one evaluated generation: {name: scalar}; none by
+        default (the loop writes the fitness columns)."""
+        return {}
+
+    # -- what the runner and the program cache ask -----------------------------------------------
 
     def memory_bytes(self, count: int) -> int:
         """Estimated device memory [bytes] of evaluating `count` genomes at once (checked
-        against the device before a run compiles)."""
+        against the device before a run compiles); by default 16 bytes a gene."""
+        return 16 * count * self.genome.size
 
     def fingerprint(self) -> dict:
         """JSON-able settings a checkpoint must share to be resumed by this problem."""
+        return {"genome": self.genome.fingerprint()}
+
+    def program_settings(self) -> dict | None:
+        """JSON-able, everything beyond `fingerprint()`, `objectives` and the input shapes that
+        shapes the traced generation step (a simulation's compaction, say). With it, the traced
+        step is stored and reused by later runs of the same setting (`pinojax.program_cache`);
+        None (the default): every run traces the step anew."""
+        return None
+
+    # -- the run folder and the command line ---------------------------------------------------
+
+    def describe(self, genes) -> dict:
+        """Columns of pareto.csv for genomes (F, G) of a Pareto front (host side): {name: (F,)}
+        of what a user compares them by (decoded body, how the episode ended, ...); none by
+        default."""
+        return {}
 
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """Write one genome (the best of a seed) into `folder` (genome.json at least);
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
+        raise NotImplementedError
 
-    # Optional: summary_lines(best: dict) -> list[str], what the command line prints of
-    # best/genome.json when a run ends (without it, the best score); front_summary(rows) -> str,
-    # what it adds to its line on a multi-objective run's front (pareto.csv's rows);
-    # front_kept and front_label, the names of pareto.csv columns (of `describe`): the members
-    # whose boolean `front_kept` is true are also written to front/member-<i>/, and
-    # `front_label` labels the points of figures/pareto.png.
+    def summary_lines(self, best: dict) -> list[str]:
+        """What the command line prints of best/genome.json when a run ends: the best score."""
+        return [f"best {best['objective']} {best['fitness']:.6g} (seed {best['seed']})"]
 
-    # Optional: program_settings() -> dict, JSON-able, of everything beyond `fingerprint()`,
-    # `objectives` and the input shapes that shapes the traced generation step (the simulation's
-    # compaction, say). With it, the traced step is stored and reused by later runs of the same
-    # setting (`pinojax.program_cache`); without it, every run traces the step anew.
-
-    # Optional: `replays` (names, the first being the episode `write_solution` records) and
-    # replay_fitness(genes (G,), replay) -> (K,) the fitness of one genome in that replay (e.g.
-    # alone and unpushed, or in another engine). With them, best/ is chosen among several
-    # candidates by the worse of their replays (`pinojax.io.results.write_results`).
+    def front_summary(self, rows: list[dict]) -> str:
+        """What the command line and the front's figure add to their line on a multi-objective
+        run's final front (pareto.csv's `rows`); nothing by default."""
+        return ""
 
     def figures(self, out_dir: Path, history: list[dict]) -> None:
-        """Problem-specific figures of a finished run (the fitness plot is generic)."""
+        """Problem-specific figures of a finished run (the fitness plot is generic); none by
+        default."""
 
-    def show(self, run_dir: Path, *, video: bool, log: Callable) -> dict:
-        """`python -m pinojax show RUN`: what the problem shows of a finished run."""
+    def show(self, run_dir: Path, *, video: bool = True, log: Callable = print) -> dict:
+        """`python -m pinojax show RUN`: what the problem shows of a finished run (the paths it
+        wrote); by default the best genome.json's score, logged."""
+        best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())
+        log(self.summary_lines(best)[0])
+        return {}
 
-    # Optional: `warm_up(genes)` compiles (and may run once on `genes`, one genome (G,)) the
-    # programs the results phase will use, e.g. the recorded episode of `replay_fitness`. The
-    # runner calls it in a background thread while the generation step compiles, so that on a
-    # CPU of two cores the two compiles share the machine instead of following each other.
+    # Not yet defaults, still probed by the runner and the run folder: `replays` (names, the
+    # first being the episode `write_solution` records) and replay_fitness(genes (G,), replay)
+    # -> (K,) the fitness of one genome in that replay (e.g. alone and unpushed, or in another
+    # engine): with them, best/ is chosen among several candidates by the worse of their
+    # replays (`pinojax.io.results.write_results`). `warm_up(genes)` compiles (and may run
+    # once on `genes`, one genome (G,)) the programs the results phase will use; the runner
+    # calls it in a background thread while the generation step compiles, so that on a CPU of
+    # two cores the two compiles share the machine instead of following each other.
 
 
 def remembers_recent(fn: Callable[[jax.Array], Any], size: int = 16

@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pinojax.genome import GenomeLayout, Segment
+from pinojax.problems.base import Problem
 
 GENES = 10
 LOW, HIGH, OPTIMUM = -5.12, 5.12, 1.0
@@ -37,7 +38,7 @@ def rastrigin_value(x):
     return 10.0 * z.shape[-1] + jnp.sum(z ** 2 - 10.0 * jnp.cos(2 * jnp.pi * z), axis=-1)
 
 
-class TestFunction:
+class TestFunction(Problem):
     """A function f(x) of the decoded genes, as a one-objective problem (fitness -f)."""
 
     def __init__(self, name: str, function, genes: int = GENES):
@@ -50,9 +51,6 @@ class TestFunction:
         """f of genes (..., G) in [0, 1]."""
         return self.function(LOW + (HIGH - LOW) * jnp.asarray(genes))
 
-    def sample_conditions(self, key, count):
-        return None  # deterministic
-
     def evaluate(self, population, conditions=None):
         return {"f": self.value(population)}
 
@@ -61,9 +59,6 @@ class TestFunction:
 
     def summary(self, fitness, metrics, population):
         return {"f/min": jnp.min(metrics["f"])}
-
-    def memory_bytes(self, count):
-        return 16 * count * self.genome.size
 
     def fingerprint(self):
         return {"function": self.name, "genome": self.genome.fingerprint()}
@@ -78,9 +73,6 @@ class TestFunction:
                 "f": float(self.value(genes)), "seed": seed, "genes": np.asarray(genes).tolist()}
         (folder / "genome.json").write_text(json.dumps(best, indent=2))
         return best
-
-    def figures(self, out_dir, history):
-        pass
 
     def show(self, run_dir, *, video=True, log=print):
         best = json.loads((Path(run_dir) / "best" / "genome.json").read_text())

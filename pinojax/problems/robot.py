@@ -1,45 +1,46 @@
 """What every problem that evolves an MJX robot shares: the episode, its scores, the run folder.
 
-A robot problem decodes a genome into what one episode needs (a model, the controller's
-parameters, the starting state), and `RobotProblem` does the rest once: the batched MJX rollout
-of a population under its random conditions, the fitness, the recorded episode of one genome
-and its replay in the C engine, best/'s files, and the lines the command line prints. A
-subclass is a frozen dataclass with `sim`, `objectives` and `robot` fields that calls
-`_build_robot()` in `__post_init__` and gives:
+A robot problem decodes a genome into what one episode needs (the controller's parameters, the
+starting state and, where the body evolves, its lengths), and `RobotProblem` does the rest once:
+the batched MJX rollout of a population under its random conditions, the fitness, the history's
+episode and gait columns, the recorded episode of one genome and its replay in the C engine,
+best/'s files (genome.json, robot.xml, trajectory.npz), pareto.csv's columns, the lines the
+command line prints and the show (video, filmstrip, replay.json; `RobotSolution`). A subclass
+is a frozen dataclass with `sim`, `objectives` and `robot` fields that calls `_build_robot()`
+in `__post_init__` and gives:
 
+    name, genome               its registered name and `GenomeLayout`
     controller                 the `pinojax.control` controller (built in `__post_init__`)
     pd_gains                   dict(kp=..., kd=..., torque_limit=...) of the servos
-    population_inputs(population) -> (models, in_axes, params, initial)   before the floor
-    genome_inputs(genes) -> (model, params, initial)          one genome, unpushed
-    episode_record(metrics, fitness) -> dict   genome.json's `episode` ((K,) its fitness)
-    solution_fields(genes) -> dict     what else genome.json says of the genome
-    solution_xml(genes) -> str         robot.xml, carrying the run's simulation settings
-    native_episode(genes, *, mj_model, until_stopped, ...)  the C engine's episode
-    summary, describe, figures, show    (see `pinojax.problems.base.Problem`)
+    controller_inputs(genes) -> (params, InitialState)   one genome's controller and start
+    lengths(genes) -> (L,)     the body's lengths [m] (`Robot.length_names`) where it evolves
+
+and overrides what it has more to say of: `task_summary` (its own history columns),
+`episode_record`, `solution_fields`, `replay_keys`, `summary_lines`, `figures`, `show`, or
+`population_inputs` / `genome_inputs` where it decodes a population faster than genome by genome.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import json
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
-import mujoco
-import numpy as np
 
-from pinojax.engine import floor, rollout
+from pinojax.engine import floor, gait, morphology, rollout
 from pinojax.engine.conditions import Perturbation, randomize
+from pinojax.ga import sanitize_fitness
 from pinojax.problems import objectives
-from pinojax.problems.base import remembers_recent
+from pinojax.problems.base import Problem
+from pinojax.problems.robot_solution import RobotSolution
 from pinojax.robots import Layout, Robot
 from pinojax.engine.sim_config import SimConfig
 
 
-class RobotProblem:
-    """The members of `pinojax.problems.base.Problem` that every MJX robot problem shares."""
+class RobotProblem(RobotSolution, Problem):
+    """The members of `pinojax.problems.base.Problem` that every MJX robot problem shares (those
+    of one genome on the host: `RobotSolution`)."""
 
     sim: SimConfig
     objectives: tuple[str, ...]
@@ -69,7 +70,8 @@ class RobotProblem:
         self._derive(objectives=objectives.check_names(self.objectives))
         mj_model = self.robot.compile(rough_floor_m=self.sim.rough_max_m)
         self._derive(mj_model=mj_model, layout=Layout.from_model(self.robot, mj_model),
-                     model=rollout.configure(mj_model, self.sim))
+                     model=rollout.configure(mj_model, self.sim),
+                     index=self.robot.morphology_index(mj_model))
 
     @property
     def dtype(self):
@@ -162,6 +164,62 @@ class RobotProblem:
                 lambda x: x.reshape(size, episodes, *x.shape[1:]), metrics)
         return metrics
 
+    def controller_inputs(self, genes: jax.Array):
+        """One genome's (G,) controller parameters and starting state (`rollout.InitialState`)."""
+        raise NotImplementedError
+
+    def population_inputs(self, population: jax.Array):
+        """The episodes of a population (P, G): (models, in_axes, controller parameters,
+        starting states), one body per genome where the body evolves (the robot's morphology
+        edit of the nominal model, `lengths`), else the one model; `evaluate` adds the
+        conditions."""
+        params, initial = jax.vmap(self.controller_inputs)(population)
+        if not self.evolves_body:
+            return self.model, None, params, initial
+        edit = functools.partial(self.robot.edit_fields, self.model, self.index)
+        models, in_axes = morphology.build_models(self.model, edit,
+                                                  jax.vmap(self.lengths)(population))
+        return models, in_axes, params, initial
+
+    def genome_inputs(self, genes: jax.Array):
+        """One genome's (G,) model (its body), controller parameters and starting state."""
+        params, initial = self.controller_inputs(genes)
+        if not self.evolves_body:
+            return self.model, params, initial
+        fields = self.robot.edit_fields(self.model, self.index, self.lengths(genes))
+        return morphology.edit_model(self.model, fields), params, initial
+
+    distance_metric = "distance_m"
+    """The `EpisodeMetrics` distance of a walker that the history reports
+    (gait/walker_distance_best_m): distance_m, or forward_m."""
+
+    def summary(self, fitness, metrics: rollout.EpisodeMetrics, population) -> dict:
+        """The episode and gait columns of one generation (of its best genome by the first
+        objective, and of the whole population; of each genome's first episode where it has
+        several, `SimConfig.episodes_per_genome`) and the task's own (`task_summary`)."""
+        metrics = self.first_episodes(metrics)  # of several a genome: the first
+        best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
+        walking = gait.walks(metrics, self.sim)
+        distance = getattr(metrics, self.distance_metric)
+        return {
+            "episode/time_alive_best_s": metrics.time_alive_s[best],
+            "episode/time_alive_mean_s": jnp.mean(metrics.time_alive_s),
+            "episode/fell": jnp.sum(metrics.fell),
+            "episode/stalled": jnp.sum(metrics.stalled),
+            "episode/diverged": jnp.sum(metrics.diverged),
+            "episode/steps_best": metrics.steps[best],
+            "gait/walkers": jnp.sum(walking),
+            "gait/best_walks": walking[best],
+            "gait/walker_distance_best_m": jnp.max(jnp.where(walking, distance, 0.0)),
+            **self.task_summary(metrics, best, population),
+        }
+
+    def task_summary(self, metrics: rollout.EpisodeMetrics, best, population) -> dict:
+        """The task's own history columns of a generation, of the first episodes' `metrics`
+        (P, ...), the index `best` of its best genome and the `population` (P, G); none by
+        default."""
+        return {}
+
     @staticmethod
     def first_episodes(metrics: rollout.EpisodeMetrics) -> rollout.EpisodeMetrics:
         """Metrics (P, ...) of each genome's first episode, of metrics (P, ...) or (P, K, ...)."""
@@ -204,100 +262,6 @@ class RobotProblem:
     def episode(self) -> rollout.Episode:
         """The static description of this problem's episodes (`rollout.Episode`)."""
         return rollout.Episode(self.layout, self.sim, self.controller, **self.pd_gains)
-
-    # -- one genome: its recorded episode and its replays ----------------------------------------
-
-    @functools.cached_property
-    def jit_evaluate(self):
-        """`evaluate` jitted once per problem (one compile per batch size)."""
-        return jax.jit(self.evaluate)
-
-    @functools.cached_property
-    def jit_trajectory(self):
-        """`trajectory` jitted once per problem (full episode), recent calls remembered."""
-        return remembers_recent(jax.jit(self.trajectory))
-
-    def warm_up(self, genes) -> None:
-        """Compile the recorded episode (`jit_trajectory`) by simulating `genes` (G,) once."""
-        jax.block_until_ready(self.jit_trajectory.__wrapped__(jnp.asarray(genes)))
-
-    def trajectory(self, genes: jax.Array, steps: int | None = None):
-        """Recorded episode of one genome (G,), unpushed: (record dict of (T, ...), metrics)."""
-        model, params, initial = self.genome_inputs(genes.astype(self.dtype))
-        return rollout.trajectory(self.episode, model, params, initial, steps=steps)
-
-    @property
-    def replays(self) -> tuple[str, ...]:
-        """The replays best/ is chosen by (`replay_fitness`): "alone", the MJX episode that
-        best/ records, and "native", the C engine's replay of best/robot.xml that `show` runs,
-        when the first objective is one the C engine's metrics can score."""
-        return (("alone", "native") if self.objectives[0] in self.native_objectives
-                else ("alone",))
-
-    def native_model(self, genes) -> mujoco.MjModel:
-        """The C engine's model of one genome (G,): its robot.xml, compiled."""
-        return mujoco.MjModel.from_xml_string(self.solution_xml(genes))
-
-    def replay_fitness(self, genes, name: str = "alone") -> np.ndarray:
-        """Fitness (K,) of one genome (G,) replayed unpushed: "alone", the MJX episode that
-        `write_solution` records; "native", the C engine's episode (float64) of the robot.xml
-        it writes, ended when the robot stops, NaN for objectives it cannot score."""
-        if name == "alone":
-            _, metrics = self.jit_trajectory(jnp.asarray(genes))
-            return np.asarray(objectives.evaluate(self.objectives, metrics, self.sim), float)
-        if name != "native":
-            raise ValueError(f"unknown replay {name!r}; choose from alone, native")
-        _, tally = self.native_episode(genes, mj_model=self.native_model(genes),
-                                       until_stopped=True)
-        with jax.enable_x64(True):  # score the float64 episode in float64
-            values = objectives.evaluate(self.objectives, tally.metrics, self.sim)
-        scored = [n in self.native_objectives for n in self.objectives]
-        return np.where(scored, np.asarray(values, float), np.nan)
-
-    # -- the run folder --------------------------------------------------------------------------
-
-    def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
-        """genome.json, robot.xml and trajectory.npz of one genome in `folder`.
-
-        genome.json's `fitness` and `objectives` are the scores of the episode recorded in
-        trajectory.npz (unpushed), the one `show` replays; `evolution_fitness` is `fitness`
-        (K,) as given: the score in the evaluation that made the genome the best (under that
-        generation's conditions, and rounded in its batch); `episode` is `episode_record`'s.
-        """
-        genes = np.asarray(genes)
-        record, metrics = self.jit_trajectory(jnp.asarray(genes))
-        record = {k: np.asarray(v) for k, v in record.items()}
-        episode_fitness = np.asarray(objectives.evaluate(self.objectives, metrics, self.sim))
-        episode = self.episode_record(metrics, episode_fitness)
-        best = {
-            "fitness": float(episode_fitness[0]),
-            "objective": self.objectives[0],
-            "objectives": dict(zip(self.objectives, episode_fitness.tolist())),
-            "evolution_fitness": dict(zip(self.objectives,
-                                          np.asarray(fitness, float).tolist())),
-            "seed": seed,
-            "genes": genes.tolist(),
-            "decoded": self.genome.to_dict(genes),
-            **self.solution_fields(genes),
-            "episode": episode,
-        }
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "genome.json").write_text(json.dumps(best, indent=2))
-        (folder / "robot.xml").write_text(self.solution_xml(genes))
-        np.savez_compressed(folder / "trajectory.npz", **record)
-        return best
-
-    def front_summary(self, rows: list[dict]) -> str:
-        """What the command line and the front's figure add to their line on a multi-objective
-        run's final front (pareto.csv's `rows`, as read or as written): how many walk."""
-        if not rows or "walks" not in rows[0]:
-            return ""
-        return f", {sum(str(row['walks']) == 'True' for row in rows)} of them walk"
-
-    front_kept = "walks"
-    """pareto.csv's boolean column whose members `write_front` also writes to front/."""
-    front_label = "gait"
-    """pareto.csv's column that labels the points of the front's figure."""
 
 
 def _episodes_per_genome(conditions) -> int:

@@ -20,9 +20,8 @@ import mujoco
 import numpy as np
 
 from pinojax.control import cpg_walker
-from pinojax.engine import gait, mjcf, morphology, replay, rollout
-from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
-from pinojax.ga import sanitize_fitness
+from pinojax.engine import morphology, replay, rollout
+from pinojax.engine.sim_config import SimConfig
 from pinojax.genome import GenomeLayout, Segment
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
@@ -143,8 +142,7 @@ class CoevolutionProblem(RobotProblem):
 
     def __post_init__(self):
         self._build_robot()
-        self._derive(index=self.robot.morphology_index(self.mj_model),
-                     controller=cpg_walker.make(self.layout.joint_low, self.layout.joint_high))
+        self._derive(controller=cpg_walker.make(self.layout.joint_low, self.layout.joint_high))
 
     @property
     def pd_gains(self) -> dict:
@@ -176,26 +174,11 @@ class CoevolutionProblem(RobotProblem):
             models, in_axes = morphology.build_models(self.model, edit, phenotype.lengths_m)
         return models, in_axes, phenotype.controller, phenotype.initial
 
-    def summary(self, fitness, metrics: rollout.EpisodeMetrics, population) -> dict:
-        """Episode, gait and morphology columns of one generation (of its best genome by the
-        first objective, and of the whole population; of each genome's first episode where it has
-        several, `SimConfig.episodes_per_genome`)."""
-        metrics = self.first_episodes(metrics)  # of several a genome: the first
-        best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
+    def task_summary(self, metrics: rollout.EpisodeMetrics, best, population) -> dict:
+        """The best genome's distance [m] and the morphology columns: the best and the mean
+        length [m] of each link."""
         lengths = jax.vmap(self.lengths)(population)
-        walking = gait.walks(metrics, self.sim)
-        out = {
-            "episode/distance_best_m": metrics.distance_m[best],
-            "episode/time_alive_best_s": metrics.time_alive_s[best],
-            "episode/time_alive_mean_s": jnp.mean(metrics.time_alive_s),
-            "episode/fell": jnp.sum(metrics.fell),
-            "episode/stalled": jnp.sum(metrics.stalled),
-            "episode/diverged": jnp.sum(metrics.diverged),
-            "episode/steps_best": metrics.steps[best],
-            "gait/walkers": jnp.sum(walking),
-            "gait/best_walks": walking[best],
-            "gait/walker_distance_best_m": jnp.max(jnp.where(walking, metrics.distance_m, 0.0)),
-        }
+        out = {"episode/distance_best_m": metrics.distance_m[best]}
         for k, name in enumerate(self.robot.length_names):
             out[f"morphology/{name}_best_m"] = lengths[best, k]
             out[f"morphology/{name}_mean_m"] = jnp.mean(lengths[:, k])
@@ -209,74 +192,15 @@ class CoevolutionProblem(RobotProblem):
         return (self.edited_model(phenotype.lengths_m), phenotype.controller,
                 phenotype.initial)
 
+    def controller_inputs(self, genes: jax.Array):
+        """One genome's (G,) controller and starting state."""
+        phenotype = self.decode(genes)
+        return phenotype.controller, phenotype.initial
+
     def native_episode(self, genes, **options):
         """One genome (G,) in the C engine, float64: `replay_genome` under this problem's
         simulation setting."""
         return replay_genome(genes, self.sim, problem=self, **options)
-
-    def describe(self, genes) -> dict:
-        """pareto.csv's columns of genomes (F, G): the link lengths [m] and how each one's
-        unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), its `gait`
-        class (`pinojax.engine.gait.classify`: walks, falls, stands still or moves), and `trivial`:
-        "falls at once" (falls in the first tenth of the episode) or "stands still" (does not
-        fall, moves less than 5 cm), else "".
-
-        The episodes are simulated in one batch (`rollout.evaluate_padded`)."""
-        m = rollout.evaluate_padded(self.jit_evaluate, genes)
-        walks = np.asarray(gait.walks(m, self.sim))
-        lengths = np.asarray(jax.vmap(self.lengths)(jnp.asarray(genes)))
-        episode_s = self.sim.control_steps * self.sim.control_dt_s
-        trivial = np.where(m.fell & (m.time_alive_s < 0.1 * episode_s), "falls at once",
-                           np.where(~m.fell & (m.distance_m < 0.05), "stands still", ""))
-        out = {f"{name}_m": lengths[:, k] for k, name in enumerate(self.robot.length_names)}
-        out.update(time_alive_s=m.time_alive_s, distance_m=m.distance_m, fell=m.fell,
-                   stalled=m.stalled, walks=walks, gait=gait.classify(m, self.sim),
-                   trivial=trivial)
-        return out
-
-    def robot_xml(self, lengths) -> str:
-        """MJCF of the robot with `lengths` [m], carrying every simulation setting of the run."""
-        xml = self.robot.mjcf(tuple(lengths), self.robot.spec, timestep_s=self.sim.timestep_s,
-                              integrator=MJCF_INTEGRATORS[self.sim.integrator],
-                              rough_floor_m=self.sim.rough_max_m,
-                              name=f"{self.robot.name}_evolved")
-        return mjcf.with_settings(xml, self.sim)
-
-    def solution_xml(self, genes) -> str:
-        """robot.xml of one genome (G,): the robot with its lengths."""
-        return self.robot_xml(np.asarray(self.lengths(jnp.asarray(genes)), dtype=float))
-
-    def episode_record(self, metrics, fitness) -> dict:
-        """genome.json's `episode`: every episode metric, the distances and speed [m, m/s],
-        whether it walks and its fitness under the first objective."""
-        episode = {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(metrics).items()}
-        episode["distance_m"] = float(np.asarray(metrics.distance_m))
-        episode["forward_m"] = float(np.asarray(metrics.forward_m))
-        episode["speed_m_s"] = float(np.asarray(metrics.speed_m_s))
-        episode["walks"] = bool(gait.walks(metrics, self.sim))
-        episode["fitness"] = float(fitness[0])
-        return episode
-
-    def solution_fields(self, genes) -> dict:
-        """genome.json's `lengths_m`: the body's link lengths [m]."""
-        lengths = np.asarray(self.lengths(jnp.asarray(genes)), dtype=float)
-        return {"lengths_m": dict(zip(self.robot.length_names, lengths.tolist()))}
-
-    def summary_lines(self, best: dict) -> list[str]:
-        """What the command line prints of best/genome.json at the end of a run: its score,
-        body, how far it walked, and whether it walks."""
-        body = "".join(f"{k} {v:.4f} m, " for k, v in best.get("lengths_m", {}).items())
-        ep = best["episode"]
-        alive = ep.get("time_alive_s", ep.get("time_walked_s"))
-        lines = [f"best {best['objective']} {best['fitness']:.3f} (seed {best['seed']}); "
-                 f"{body}walked {ep['distance_m']:.3f} m in {alive:.2f} s"
-                 f"{' then fell' if ep['fell'] else ''}"]
-        if "walks" in ep:
-            lines.append(f"the best robot {'walks' if ep['walks'] else 'does not walk'}: "
-                         f"{ep['steps']} alternating steps, mean forward speed "
-                         f"{ep['speed_m_s']:.3f} m/s, upper body tilted "
-                         f"{ep['tilt_max_deg']:.1f} deg at most")
-        return lines
 
     def figures(self, out_dir: Path, history: list[dict]) -> None:
         """figures/morphology.png: the best and mean link lengths per generation (seed 0)."""

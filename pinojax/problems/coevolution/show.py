@@ -24,28 +24,24 @@ Shapes: `T` recorded control steps, `nq` generalized positions, `N` video frames
 from __future__ import annotations
 
 import dataclasses
-import json
-import warnings
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from pinojax import problems
-from pinojax.engine import replay
 from pinojax.config import RunConfig
-from pinojax.engine import mjcf
+from pinojax.engine import mjcf, replay
 from pinojax.io import results
 from pinojax.io.checkpoint import CheckpointError
+from pinojax.problems import robot_show
+from pinojax.problems.robot_show import (  # noqa: F401  (also this module's names)
+    AFTER_STOP_S, COMPARED, FILMSTRIP_FRAMES, VIDEO_FPS, format_report, stop_index,
+    video_end_index)
 
-VIDEO_FPS = 30.0
-AFTER_STOP_S = 0.5
-"""The video runs on this long after the robot stopped, so the fall is seen."""
-FILMSTRIP_FRAMES = 8
 CONTACT_FORCE_PER_WEIGHT = 0.05
 """A foot whose normal force exceeds this fraction of the robot's weight touches the ground."""
 TRACK_BODY = "pelvis"
-COMPARED = ("distance_m", "time_alive_s", "fell", "stalled", "diverged", "steps", "walks")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -107,20 +103,6 @@ def load_run(run_dir, best_dir: str = "best") -> Run:
 # --------------------------------------------------------------------------------------------
 
 
-def stop_index(alive: np.ndarray) -> int:
-    """Index of the last walked sample: the step at which the robot stopped (fell, stalled or
-    diverged), or the last sample if it never did. `alive` (T,) is False from that step on."""
-    alive = np.asarray(alive, dtype=bool)
-    stopped = np.flatnonzero(~alive)
-    return int(stopped[0]) if len(stopped) else len(alive) - 1
-
-
-def video_end_index(alive: np.ndarray, control_dt_s: float,
-                    after_stop_s: float = AFTER_STOP_S) -> int:
-    """Exclusive end index of the video: `after_stop_s` past the stop, at most the whole record."""
-    return min(len(alive), stop_index(alive) + 1 + round(after_stop_s / control_dt_s))
-
-
 # --------------------------------------------------------------------------------------------
 # Video, filmstrip, joint plot
 # --------------------------------------------------------------------------------------------
@@ -132,34 +114,17 @@ def write_videos(run: Run, gif: bool = True) -> dict:
 
     Returns {"video": path, "gif": path, "video_frames": N}.
     """
-    from pinojax.viz import render
-
-    dt = run.config.sim.control_dt_s
-    end = video_end_index(run.trajectory["alive"], dt)
-    frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][:end], timestep_s=dt,
-                                      fps=VIDEO_FPS, track_body=TRACK_BODY)
-    with warnings.catch_warnings():
-        # imageio runs ffmpeg by fork + exec, with no Python in the child: JAX's warning about
-        # forking a multithreaded process does not apply
-        warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
-        mp4 = render.write_video(frames, run.folder / results.VIDEO, fps=VIDEO_FPS)
-    out = {"video": str(mp4), "video_frames": len(frames)}
-    if gif:  # half size: a few seconds and a few MB even for a 5 s episode
-        out["gif"] = str(render.write_video(frames[:, ::2, ::2], run.folder / results.GIF,
-                                            fps=VIDEO_FPS))
-    return out
+    return robot_show.write_video(run.mj_model, run.trajectory, run.folder / results.VIDEO,
+                                  run.config.sim.control_dt_s, track_body=TRACK_BODY,
+                                  gif_path=run.folder / results.GIF if gif else None)
 
 
 def write_filmstrip(run: Run, path=None) -> str:
     """8 evenly spaced frames of the walked part (first and stop sample included), each labelled
     with its time, side by side in one PNG (fig. 8); default path figures/filmstrip.png."""
-    from pinojax.viz import render
-
-    t = run.trajectory
     path = run.folder / results.FILMSTRIP if path is None else path
-    return str(render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], path,
-                                        num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
-                                        track_body=TRACK_BODY))
+    return robot_show.write_filmstrip(run.mj_model, run.trajectory, path,
+                                      track_body=TRACK_BODY)
 
 
 def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
@@ -245,32 +210,11 @@ def native_replay(run: Run):
 
 def engines_report(run: Run) -> dict:
     """The C engine's replay of a loaded run's robot beside its recorded MJX episode (what
-    `replay_report` returns)."""
-    record, metrics = native_replay(run)
-    native = replay.native_summary(metrics, run.config.sim)
-    mjx = {k: run.best["episode"].get(k) for k in COMPARED}
-    # Where both engines recorded the same steps: how far apart the pelvis got
-    recorded = run.trajectory
-    walked = stop_index(recorded["alive"]) + 1
-    gap = np.linalg.norm(record["qpos"][:, :3] - recorded["qpos"][:, :3], axis=-1)
-    sim = run.config.sim
-    return {
-        "mjx": mjx,
-        "native": {k: native[k] for k in COMPARED},
-        "difference": {
-            "distance_m": native["distance_m"] - mjx["distance_m"],
-            "time_alive_s": native["time_alive_s"] - mjx["time_alive_s"],
-            "same_ending": all(native[k] == mjx[k] for k in ("fell", "stalled", "diverged")),
-            "max_pelvis_gap_walked_m": float(np.max(gap[:walked])),
-            "max_pelvis_gap_episode_m": float(np.max(gap)),
-        },
-        "settings": {
-            "timestep_s": sim.timestep_s, "integrator": sim.integrator,
-            "control_every": sim.control_every, "episode_s": sim.episode_s,
-            "mjx_dtype": str(recorded["qpos"].dtype), "native_dtype": "float64",
-            "steps": len(record["time_s"]),
-        },
-    }
+    `replay_report` returns; `pinojax.problems.robot_show.engines_report`)."""
+    record, tally = native_replay(run)
+    native = replay.native_summary(tally, run.config.sim)
+    return robot_show.engines_report(run.best["episode"], native, run.trajectory, record,
+                                     run.config.sim)
 
 
 def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dict:
@@ -291,35 +235,7 @@ def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dic
 
 
 def _write_report(run: Run, report: dict) -> Path:
-    path = run.best_dir / results.REPLAY
-    path.write_text(json.dumps(report, indent=2))
-    return path
-
-
-def format_report(report: dict) -> str:
-    """The MJX-vs-native comparison as a small text table."""
-    def cell(value):
-        return f"{value:.4f}" if isinstance(value, float) else str(value)
-
-    s = report["settings"]
-    lines = [(f"native replay (C engine, float64) vs MJX ({s['mjx_dtype']}), "
-              f"{s['integrator']} at {s['timestep_s'] * 1e3:g} ms:"),
-             f"  {'':14}{'MJX':>10}{'native':>10}{'native-MJX':>12}"]
-    for key in COMPARED:
-        mjx, native = report["mjx"][key], report["native"][key]
-        difference = f"{native - mjx:.1e}" if isinstance(mjx, float) else ""
-        lines.append(f"  {key:14}{cell(mjx):>10}{cell(native):>10}{difference:>12}")
-    d = report["difference"]
-    for engine in ("mjx", "native"):
-        e = report[engine]
-        if e.get("walks") is not None:
-            lines.append(f"  {engine}: the best robot {'WALKS' if e['walks'] else 'does not walk'}"
-                         f" ({e['steps']} alternating steps, {e['distance_m']:.3f} m in "
-                         f"{e['time_alive_s']:.2f} s)")
-    lines.append(f"  pelvis gap: {d['max_pelvis_gap_walked_m']:.2e} m at most while walking, "
-                 f"{d['max_pelvis_gap_episode_m']:.2e} m over the episode; "
-                 f"{'same ending' if d['same_ending'] else 'DIFFERENT ending'}")
-    return "\n".join(lines)
+    return robot_show.write_report(run.best_dir, report)
 
 
 # --------------------------------------------------------------------------------------------

@@ -13,13 +13,13 @@ from pinojax.problems.pino_controller.gaits import (COORDINATE_WEIGHTS, COORDINA
                                                     hand_designed_gait, hand_designed_params,
                                                     oscillation, symmetric_coordinates)
 from pinojax.problems.pino_controller.problem import (GA, NATIVE_OBJECTIVES, SIM, Perturbation,
-                                                      PinoControllerProblem, episode_terms,
+                                                      PinoControllerProblem,
                                                       make, make_paper, make_slow, presets,
                                                       problem_for)
 
 __all__ = ["COORDINATE_WEIGHTS", "COORDINATES", "FADE_IN_S", "GA", "GAITS", "NATIVE_OBJECTIVES",
            "PAPER_LAYOUT", "SIM", "SLOW_LAYOUT", "SYMMETRIC_LAYOUT", "WALKING", "Gait",
            "Perturbation", "PinoControllerProblem", "decode_paper", "decode_symmetric",
-           "encode_paper", "encode_symmetric", "episode_terms", "hand_designed_gait",
+           "encode_paper", "encode_symmetric", "hand_designed_gait",
            "hand_designed_params", "make", "make_paper", "make_slow", "oscillation", "presets",
            "problem_for", "symmetric_coordinates"]

@@ -34,27 +34,22 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
 
-from pinojax.engine import gait, replay, rollout
-from pinojax.problems import objectives
 from pinojax.config import GAConfig, RunConfig
-from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.control import sinusoid
-from pinojax.ga import sanitize_fitness
-from pinojax.genome import GenomeLayout
-from pinojax.engine import mjcf
-from pinojax.io import results
+from pinojax.engine import gait, rollout
 from pinojax.engine.conditions import Perturbation
+from pinojax.engine.sim_config import SimConfig
+from pinojax.genome import GenomeLayout
+from pinojax.problems import objectives
 from pinojax.problems.robot import RobotProblem
+from pinojax.problems.robot_show import COMPARED
 from pinojax.problems.pino_controller.gaits import FADE_IN_S, GAITS
-from pinojax.robots import PINO26, Layout, Robot, pino
+from pinojax.robots import PINO26, Robot, pino
 
 
 #: Episode objectives the C engine's replay scores (`replay.native_episode`): all.
@@ -70,6 +65,10 @@ class PinoControllerProblem(RobotProblem):
     gait: str = "symmetric"
     """A key of `GAITS`."""
     robot: Robot = PINO26
+    distance_metric = "forward_m"  # eq. 2 counts the walk forward
+    replay_keys = (*COMPARED, "forward_m", "foot_lift_max_m", "power_max_w", "energy_j",
+                   "head_tilt_max_deg")
+    view_distance_m = 1.6
 
     def __post_init__(self):
         if self.gait not in GAITS:
@@ -127,81 +126,37 @@ class PinoControllerProblem(RobotProblem):
         params = jax.vmap(self.decode)(population)
         return self.model, None, params, self._initial(population.shape[0], self.dtype)
 
-    def summary(self, fitness, metrics, population) -> dict:
-        """Episode and gait columns of one generation (of its best genome by the first
-        objective, and of the whole population; of each genome's first episode where it has
-        several, `SimConfig.episodes_per_genome`)."""
-        metrics = self.first_episodes(metrics)  # of several a genome: the first
-        best = jnp.argmax(sanitize_fitness(fitness[:, 0]))
-        walking = gait.walks(metrics, self.sim)
+    def task_summary(self, metrics, best, population) -> dict:
+        """Eq. 2's terms of the best genome: time walked [s], forward distance [m], foot lift
+        [m], energy [J] and head tilt [deg]."""
         return {
-            "episode/time_alive_best_s": metrics.time_alive_s[best],
-            "episode/time_alive_mean_s": jnp.mean(metrics.time_alive_s),
             "episode/time_walked_best_s": objectives.time_walked_s(metrics, self.sim)[best],
             "episode/forward_best_m": metrics.forward_m[best],
-            "episode/steps_best": metrics.steps[best],
             "episode/foot_lift_best_m": metrics.foot_lift_max_m[best],
             "episode/energy_best_j": metrics.energy_j[best],
             "episode/head_tilt_best_deg": metrics.tilt_max_deg[best],
-            "episode/fell": jnp.sum(metrics.fell),
-            "episode/stalled": jnp.sum(metrics.stalled),
-            "episode/diverged": jnp.sum(metrics.diverged),
-            "gait/walkers": jnp.sum(walking),
-            "gait/best_walks": walking[best],
-            "gait/walker_distance_best_m": jnp.max(jnp.where(walking, metrics.forward_m, 0.0)),
         }
 
     # -- one controller ------------------------------------------------------------------------
 
-    def genome_inputs(self, genes):
-        """One controller's (G,) model (the robot's), eq. 1's parameters and the posture."""
-        initial = jax.tree_util.tree_map(lambda x: x[0], self._initial(1, self.dtype))
-        return self.model, self.decode(genes), initial
+    def controller_inputs(self, genes):
+        """One controller's (G,) eq. 1 parameters and the initial posture (of the genes'
+        dtype: float64 in the C engine's replay)."""
+        initial = jax.tree_util.tree_map(lambda x: x[0], self._initial(1, genes.dtype))
+        return self.decode(genes), initial
 
-    def native_episode(self, genes, *, mj_model: mujoco.MjModel | None = None,
-                       until_stopped: bool = False, steps: int | None = None, push=None,
-                       slope_rad: float = 0.0, friction_scale: float = 1.0, mass_scale=None,
-                       floor_elevation=None):
-        """One controller (G,) in the C engine (float64; `mj_model`, e.g. a run's
-        best/robot.xml, or the robot): (record of (T, ...), the episode's tally), pushed once
-        where `push` says (a `rollout.Push`), on a floor of `slope_rad` and `friction_scale`,
-        its links' masses scaled by `mass_scale` (nbody,) and its rough floor shaped by
-        `floor_elevation` (nrow * ncol,) if given, as
-        `pinojax.engine.replay.native_episode` steps it."""
-        mj_model = self.mj_model if mj_model is None else mj_model
-        with jax.enable_x64(True):
-            params = self.decode(jnp.asarray(genes, jnp.float64))
-            kp, kd = (np.asarray(g, np.float64) for g in self.robot.spec.pd_gains())
-            return replay.native_episode(
-                mj_model, Layout.from_model(self.robot, mj_model), self.sim, self.controller,
-                params, self.posture_rad, np.zeros(2), kp=kp, kd=kd,
-                torque_limit=self.robot.spec.torque_limits_nm(), until_stopped=until_stopped,
-                steps=steps, push=push, slope_rad=slope_rad, friction_scale=friction_scale,
-                mass_scale=mass_scale, floor_elevation=floor_elevation)
-
-    def describe(self, genes) -> dict:
-        """pareto.csv's columns of controllers (F, G): how each unpushed episode ends and its
-        `gait` class (`pinojax.engine.gait.classify`)."""
-        m = rollout.evaluate_padded(self.jit_evaluate, genes)
-        return {"time_alive_s": m.time_alive_s, "distance_m": m.distance_m, "fell": m.fell,
-                "stalled": m.stalled, "walks": np.asarray(gait.walks(m, self.sim)),
-                "gait": gait.classify(m, self.sim)}
-
-    def robot_xml(self) -> str:
-        """MJCF of the robot, carrying every simulation setting of the run."""
-        xml = self.robot.mjcf(None, self.robot.spec, timestep_s=self.sim.timestep_s,
-                              integrator=MJCF_INTEGRATORS[self.sim.integrator],
-                              rough_floor_m=self.sim.rough_max_m,
-                              name=f"{self.robot.name}")
-        return mjcf.with_settings(xml, self.sim)
-
-    def solution_xml(self, genes) -> str:
-        """robot.xml of a controller: the robot's (its body is not evolved)."""
-        return self.robot_xml()
+    @property
+    def native_pd_gains(self) -> dict:
+        """The servos' gains in float64, for the C engine's episode."""
+        kp, kd = (np.asarray(g, np.float64) for g in self.robot.spec.pd_gains())
+        return dict(kp=kp, kd=kd, torque_limit=self.robot.spec.torque_limits_nm())
 
     def episode_record(self, metrics, fitness) -> dict:
-        """genome.json's `episode`: eq. 2's terms of the recorded episode and its gait."""
-        return episode_terms(metrics, self.sim)
+        """genome.json's `episode`: the robot tasks' record (`RobotSolution.episode_record`)
+        and eq. 2's terms by their names: time walked [s] and head tilt [deg]."""
+        return {**super().episode_record(metrics, fitness),
+                "time_walked_s": float(objectives.time_walked_s(metrics, self.sim)),
+                "head_tilt_max_deg": float(metrics.tilt_max_deg)}
 
     def solution_fields(self, genes) -> dict:
         """genome.json's `gait` and `eq1`: eq. 1's decoded parameters of the ten joints."""
@@ -211,9 +166,6 @@ class PinoControllerProblem(RobotProblem):
                 "eq1": {"joints": list(pino.WALKING_JOINTS),
                         **{f.name: np.asarray(getattr(joints, f.name), float).tolist()
                            for f in dataclasses.fields(joints)}}}
-
-    def figures(self, out_dir: Path, history: list[dict]) -> None:
-        """No figures beyond the generic fitness plot."""
 
     def summary_lines(self, best: dict) -> list[str]:
         """What the command line prints of best/genome.json at the end of a run."""
@@ -225,68 +177,6 @@ class PinoControllerProblem(RobotProblem):
                 f"eq. 2 terms: foot lift {ep['foot_lift_max_m'] * 1000:.1f} mm, peak power "
                 f"{ep['power_max_w']:.2f} W, energy {ep['energy_j']:.2f} J, head tilt "
                 f"{ep['head_tilt_max_deg']:.1f} deg"]
-
-    def native_report(self, run_dir: Path, best_dir: str = "best") -> dict:
-        """The C engine's replay of best/ (or `best_dir`, e.g. seeds/seed-1) on its robot.xml
-        beside its MJX episode, written to replay.json there: how each ends, its steps, forward
-        distance, eq. 2's terms and whether it walks."""
-        folder = Path(run_dir) / best_dir
-        best = results.load_best(run_dir, best_dir, genome=self.genome)
-        model = mjcf.load_model(folder / "robot.xml")
-        _, tally = self.native_episode(np.asarray(best["genes"]), mj_model=model)
-        with jax.enable_x64(True):
-            native = episode_terms(tally.metrics, self.sim)
-        keys = ("time_alive_s", "forward_m", "steps", "fell", "stalled", "walks",
-                "foot_lift_max_m", "power_max_w", "energy_j", "head_tilt_max_deg")
-        report = {"mjx": {k: best["episode"].get(k) for k in keys},
-                  "native": {k: native[k] for k in keys},
-                  "settings": {"timestep_s": self.sim.timestep_s,
-                               "integrator": self.sim.integrator, "native_dtype": "float64",
-                               "episode_s": self.sim.episode_s}}
-        (folder / results.REPLAY).write_text(json.dumps(report, indent=2))
-        return report
-
-    def write_filmstrip(self, folder: Path, path: Path, frames: int = 8) -> Path:
-        """`frames` evenly spaced frames of the walked part of the episode recorded in
-        `folder`/trajectory.npz, with their times, as one image at `path`."""
-        from pinojax.viz import render
-
-        npz = results.load_trajectory(Path(folder) / "trajectory.npz")
-        return render.episode_filmstrip(self.mj_model, npz["qpos"], npz["time_s"], npz["alive"],
-                                        path, num_frames=frames, distance_m=1.6)
-
-    def show(self, run_dir: Path, *, video: bool = True, log=print) -> dict:
-        """A filmstrip (and video) of the best controller's recorded episode, and its replay in
-        the C engine (best/replay.json)."""
-        from pinojax.viz import render
-
-        run_dir = Path(run_dir)
-        # What is shown must be one robot: check best/ whole before drawing any of it.
-        results.load_best(run_dir, genome=self.genome)
-        results.load_trajectory(run_dir / "best" / "trajectory.npz")
-        mjcf.load_model(run_dir / "best" / "robot.xml")
-        out = {}
-        try:
-            out["filmstrip"] = str(self.write_filmstrip(run_dir / "best",
-                                                        run_dir / results.FILMSTRIP))
-            log(f"wrote {out['filmstrip']}")
-            if video:
-                qpos = results.load_trajectory(run_dir / "best" / "trajectory.npz")["qpos"]
-                frames = render.render_trajectory(self.mj_model, qpos,
-                                                  timestep_s=self.sim.control_dt_s, fps=30.0,
-                                                  track_body="pelvis", distance_m=1.6)
-                out["video"] = str(render.write_video(frames, run_dir / results.VIDEO))
-                log(f"wrote {out['video']}")
-        except render.RenderError as error:
-            log(f"skipped the video and filmstrip: {error}")
-        report = self.native_report(run_dir)
-        for engine in ("mjx", "native"):
-            e = report[engine]
-            log(f"{engine:>6}: {'walks' if e['walks'] else 'does not walk'}: "
-                f"{e['forward_m']:.3f} m forward in {e['time_alive_s']:.2f} s, {e['steps']} "
-                f"alternating steps{', fell' if e['fell'] else ''}")
-        out["replay"] = str(run_dir / "best" / results.REPLAY)
-        return out
 
     # -- experiment A's comparison ---------------------------------------------------------------
 
@@ -328,19 +218,6 @@ class PinoControllerProblem(RobotProblem):
                          "energy_j": np.asarray(m.energy_j),
                          "fitness_eq2": fitness[:, 0], "fitness_pino_walk": fitness[:, 1]}
         return out
-
-
-def episode_terms(metrics, sim: SimConfig) -> dict:
-    """Eq. 2's terms of one episode, with units, how it ended and its gait."""
-    return {"foot_lift_max_m": float(metrics.foot_lift_max_m),
-            "power_max_w": float(metrics.power_max_w), "energy_j": float(metrics.energy_j),
-            "head_tilt_max_deg": float(metrics.tilt_max_deg),
-            "time_alive_s": float(metrics.time_alive_s),
-            "time_walked_s": float(objectives.time_walked_s(metrics, sim)),
-            "distance_m": float(metrics.distance_m), "forward_m": float(metrics.forward_m),
-            "steps": int(metrics.steps), "walks": bool(gait.walks(metrics, sim)),
-            "fell": bool(metrics.fell), "stalled": bool(metrics.stalled),
-            "diverged": bool(metrics.diverged)}
 
 
 #: The 10-s episode of eq. 2 ("after 10 second dynamic simulation"); walking means at least
