@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pinojax import evolve
+from pinojax.problems import Problem
 from pinojax.config import GAConfig
 from pinojax.ga import algorithms, hypervolume_2d, non_dominated_mask, non_dominated_rank
 from zdt_problem import ZDT1
@@ -145,7 +146,7 @@ def test_degenerate_fronts_run_without_a_crash(kind, algorithm):
     assert np.all(np.isfinite(np.asarray(log["pareto/hypervolume"])))
 
 
-class Noisy:
+class Noisy(Problem):
     """A one-objective problem whose score moves from generation to generation: the mean of
     the genes plus a random offset of the generation's conditions (like a push)."""
 

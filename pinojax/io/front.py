@@ -53,19 +53,18 @@ def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, se
     if not rows:
         return
     knee = knee_index(fitness)
-    kept_column = getattr(problem, "front_kept", None)
+    kept_column = problem.front_kept
     kept = np.asarray(columns.get(kept_column, np.zeros(len(rows), bool)), bool)
     members = {"front/knee": knee, "front/trivial_end": len(rows) - 1}
     if kept.any():  # rows run from high to low
-        members[f"front/{getattr(problem, 'front_kept_end', 'first_kept')}"] = int(np.argmax(kept))
+        members[f"front/{problem.front_kept_end}"] = int(np.argmax(kept))
     members.update({f"front/member-{i}": i for i in np.flatnonzero(kept)})
     for name, i in members.items():
         problem.write_solution(folder / name, genomes[i], fitness[i], seed=seed)
     if fitness.shape[1] == 2:
-        labels = np.asarray(columns.get(getattr(problem, "front_label", None), [""] * len(rows)))
-        summary = getattr(problem, "front_summary", None)
+        labels = np.asarray(columns.get(problem.front_label, [""] * len(rows)))
         marks = {str(label): labels == label for label in dict.fromkeys(labels.tolist()) if label}
         plots.plot_pareto(fitness, np.ones(len(fitness), bool), problem.objectives,
                           folder / "figures" / "pareto.png", marks=marks, knee=knee,
                           title=f"final front: {len(fitness)} distinct non-dominated designs"
-                                f"{summary(rows) if summary else ''}")
+                                f"{problem.front_summary(rows)}")

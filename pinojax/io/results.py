@@ -79,7 +79,7 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
         best = _write_results_into(staging, problem, state, history, config, screen,
                                    algorithms.get(config.ga.algorithm, algorithm))
         _faults.point("results:staged")
-        publish(out_dir, staging, generation, shown=getattr(problem, "shown", ()))
+        publish(out_dir, staging, generation, shown=problem.shown)
     except OSError as error:  # a full disk, say: the message names the folder and the way on
         where = f" ({error.filename})" if getattr(error, "filename", None) else ""
         raise OSError(f"cannot write the results in {out_dir}{where}: "
@@ -92,10 +92,10 @@ def write_results(out_dir, problem, state, history: list[dict], config, screen=N
 
 def _write_results_into(out_dir, problem, state, history, config, screen, algorithm) -> dict:
     best_fitness = np.asarray(state.best_fitness)  # (S, K)
-    replay = getattr(problem, "replay_fitness", None)
+    replays = tuple(problem.replays)
+    replay = problem.replay_fitness if replays else None
     count = config.best_candidates if replay is not None else 1
     candidates = best_candidates(state, screen, count)
-    replays = tuple(getattr(problem, "replays", ("alone",)))
     scores, chosen = replay_candidates(candidates, replay, replays) if replay else ([], 0)
     pick = candidates[chosen]
 

@@ -172,9 +172,9 @@ def make(config) -> Problem:
     except TypeError as error:
         raise ValueError(f"{config.problem!r} is not a problem factory (a function of a "
                          f"RunConfig): {error}") from None
-    if not all(hasattr(problem, name) for name in ("genome", "objectives", "evaluate")):
+    if not isinstance(problem, Problem):
         raise ValueError(f"{config.problem!r} made a {type(problem).__name__}, not a problem "
-                         "(one with a genome, objectives and evaluate)")
+                         "(a subclass of pinojax.problems.Problem)")
     return problem
 
 

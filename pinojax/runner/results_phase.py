@@ -38,7 +38,7 @@ def final_screen(compiled, state, generation: int, config: RunConfig, problem):
     compiled step, whose bred state is dropped. It ranks the candidates for best/
     (`results.best_candidates`). None when best/ is not chosen by replays, or when that
     generation would migrate (its fitness rows then belong partly to the migrants)."""
-    if config.best_candidates < 2 or not hasattr(problem, "replay_fitness"):
+    if config.best_candidates < 2 or not problem.replays:
         return None
     migrate = config.ga.migrate_every
     if migrate and (generation + 1) % migrate == 0:

@@ -18,10 +18,8 @@ THREAD_NAME = "pinojax-warm-up"
 
 
 def start_warm_up(problem, state) -> threading.Thread | None:
-    """Start the problem's `warm_up` (if it has one) on a genome of `state` in a thread; its
-    errors are dropped (the results phase meets them again, where they are reported)."""
-    if not hasattr(problem, "warm_up"):
-        return None
+    """Start the problem's `warm_up` on a genome of `state` in a thread; its errors are dropped
+    (the results phase meets them again, where they are reported)."""
     genes = np.asarray(state.population)[0, 0]
 
     def work():

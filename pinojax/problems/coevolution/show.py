@@ -24,8 +24,6 @@ Shapes: `T` recorded control steps, `nq` generalized positions, `N` video frames
 from __future__ import annotations
 
 import dataclasses
-import json
-import warnings
 from pathlib import Path
 
 import mujoco
@@ -36,16 +34,14 @@ from pinojax.config import RunConfig
 from pinojax.engine import mjcf, replay
 from pinojax.io import inside, results
 from pinojax.io.checkpoint import CheckpointError
-from pinojax.problems import robot
+from pinojax.problems import robot_show
+from pinojax.problems.robot_show import (  # noqa: F401  (also this module's names)
+    AFTER_STOP_S, COMPARED, FILMSTRIP_FRAMES, VIDEO_FPS, format_report, stop_index,
+    video_end_index)
 
-VIDEO_FPS = 30.0
-AFTER_STOP_S = 0.5
-"""The video runs on this long after the robot stopped, so the fall is seen."""
-FILMSTRIP_FRAMES = 8
 CONTACT_FORCE_PER_WEIGHT = 0.05
 """A foot whose normal force exceeds this fraction of the robot's weight touches the ground."""
 TRACK_BODY = "pelvis"
-COMPARED = ("distance_m", "time_alive_s", "fell", "stalled", "diverged", "steps", "walks")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -117,20 +113,6 @@ def _number(value) -> bool:
 # --------------------------------------------------------------------------------------------
 
 
-def stop_index(alive: np.ndarray) -> int:
-    """Index of the last walked sample: the step at which the robot stopped (fell, stalled or
-    diverged), or the last sample if it never did. `alive` (T,) is False from that step on."""
-    alive = np.asarray(alive, dtype=bool)
-    stopped = np.flatnonzero(~alive)
-    return int(stopped[0]) if len(stopped) else len(alive) - 1
-
-
-def video_end_index(alive: np.ndarray, control_dt_s: float,
-                    after_stop_s: float = AFTER_STOP_S) -> int:
-    """Exclusive end index of the video: `after_stop_s` past the stop, at most the whole record."""
-    return min(len(alive), stop_index(alive) + 1 + round(after_stop_s / control_dt_s))
-
-
 # --------------------------------------------------------------------------------------------
 # Video, filmstrip, joint plot
 # --------------------------------------------------------------------------------------------
@@ -142,38 +124,18 @@ def write_videos(run: Run, gif: bool = True) -> dict:
 
     Returns {"video": path, "gif": path, "video_frames": N}.
     """
-    from pinojax.viz import render
-
-    dt = run.config.sim.control_dt_s
-    end = video_end_index(run.trajectory["alive"], dt)
-    frames = render.render_trajectory(run.mj_model, run.trajectory["qpos"][:end], timestep_s=dt,
-                                      fps=VIDEO_FPS, track_body=TRACK_BODY)
-    with warnings.catch_warnings():
-        # imageio runs ffmpeg by fork + exec, with no Python in the child: JAX's warning about
-        # forking a multithreaded process does not apply
-        warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
-        with inside.atomic_output(run.folder, run.folder / robot.VIDEO) as partial:
-            render.write_video(frames, partial, fps=VIDEO_FPS)
-    out = {"video": str(run.folder / robot.VIDEO), "video_frames": len(frames)}
-    if gif:  # half size: a few seconds and a few MB even for a 5 s episode
-        with inside.atomic_output(run.folder, run.folder / robot.GIF) as partial:
-            render.write_video(frames[:, ::2, ::2], partial, fps=VIDEO_FPS)
-        out["gif"] = str(run.folder / robot.GIF)
-    return out
+    return robot_show.write_video(run.mj_model, run.trajectory, run.folder / robot_show.VIDEO,
+                                  run.config.sim.control_dt_s, folder=run.folder,
+                                  track_body=TRACK_BODY,
+                                  gif_path=run.folder / robot_show.GIF if gif else None)
 
 
 def write_filmstrip(run: Run, path=None, folder=None) -> str:
     """8 frames of the walked part, labelled with their times, in one PNG (fig. 8) at `path`
     (figures/filmstrip.png) inside `folder` (the run's; an export names its own)."""
-    from pinojax.viz import render
-
-    t = run.trajectory
-    path, folder = path or run.folder / robot.FILMSTRIP, folder or run.folder
-    with inside.atomic_output(folder, path) as partial:
-        render.episode_filmstrip(run.mj_model, t["qpos"], t["time_s"], t["alive"], partial,
-                                 num_frames=FILMSTRIP_FRAMES, distance_m=2.0,
-                                 track_body=TRACK_BODY)
-    return str(path)
+    path, folder = path or run.folder / robot_show.FILMSTRIP, folder or run.folder
+    return robot_show.write_filmstrip(run.mj_model, run.trajectory, path, folder=folder,
+                                      track_body=TRACK_BODY)
 
 
 def left_touchdowns(foot_height_m: np.ndarray, sim) -> np.ndarray:
@@ -228,7 +190,7 @@ def write_stride_filmstrip(run: Run, path=None) -> str | None:
     frames = render.render_trajectory(run.mj_model, t["qpos"][shown], timestep_s=1.0, fps=1.0,
                                       width=240, height=320, distance_m=1.0,
                                       elevation_deg=-3.0, track_body=TRACK_BODY)
-    path = run.folder / robot.STRIDE_FILMSTRIP if path is None else path
+    path = run.folder / robot_show.STRIDE_FILMSTRIP if path is None else path
     with inside.atomic_output(run.folder, path) as partial:
         render.filmstrip(frames, partial, num_frames=len(shown),
                          times_s=np.asarray(t["time_s"])[shown])
@@ -243,7 +205,7 @@ def write_joint_plot(run: Run, path=None) -> str:
 
     t = run.trajectory
     walked = slice(0, stop_index(t["alive"]) + 1)
-    path = run.folder / robot.JOINTS if path is None else path
+    path = run.folder / robot_show.JOINTS if path is None else path
     with inside.atomic_output(run.folder, path) as partial:
         plots.plot_joint_angles(
             t["time_s"][walked], t["joint_angles_rad"][walked], BIPED10.joint_names,
@@ -263,32 +225,11 @@ def native_replay(run: Run):
 
 def engines_report(run: Run) -> dict:
     """The C engine's replay of a loaded run's robot beside its recorded MJX episode (what
-    `replay_report` returns)."""
-    record, metrics = native_replay(run)
-    native = replay.native_summary(metrics, run.config.sim)
-    mjx = {k: run.best["episode"].get(k) for k in COMPARED}
-    # Where both engines recorded the same steps: how far apart the pelvis got
-    recorded = run.trajectory
-    walked = stop_index(recorded["alive"]) + 1
-    gap = np.linalg.norm(record["qpos"][:, :3] - recorded["qpos"][:, :3], axis=-1)
-    sim = run.config.sim
-    return {
-        "mjx": mjx,
-        "native": {k: native[k] for k in COMPARED},
-        "difference": {
-            "distance_m": native["distance_m"] - mjx["distance_m"],
-            "time_alive_s": native["time_alive_s"] - mjx["time_alive_s"],
-            "same_ending": all(native[k] == mjx[k] for k in ("fell", "stalled", "diverged")),
-            "max_pelvis_gap_walked_m": float(np.max(gap[:walked])),
-            "max_pelvis_gap_episode_m": float(np.max(gap)),
-        },
-        "settings": {
-            "timestep_s": sim.timestep_s, "integrator": sim.integrator,
-            "control_every": sim.control_every, "episode_s": sim.episode_s,
-            "mjx_dtype": str(recorded["qpos"].dtype), "native_dtype": "float64",
-            "steps": len(record["time_s"]),
-        },
-    }
+    `replay_report` returns; `pinojax.problems.robot_show.engines_report`)."""
+    record, tally = native_replay(run)
+    native = replay.native_summary(tally, run.config.sim)
+    return robot_show.engines_report(run.best["episode"], native, run.trajectory, record,
+                                     run.config.sim)
 
 
 def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dict:
@@ -309,35 +250,7 @@ def replay_report(run_dir, *, write: bool = True, best_dir: str = "best") -> dic
 
 
 def _write_report(run: Run, report: dict) -> Path:
-    path = run.best_dir / robot.REPLAY
-    inside.write_atomically(run.folder, path, json.dumps(report, indent=2))
-    return path
-
-
-def format_report(report: dict) -> str:
-    """The MJX-vs-native comparison as a small text table."""
-    def cell(value):
-        return f"{value:.4f}" if isinstance(value, float) else str(value)
-
-    s = report["settings"]
-    lines = [(f"native replay (C engine, float64) vs MJX ({s['mjx_dtype']}), "
-              f"{s['integrator']} at {s['timestep_s'] * 1e3:g} ms:"),
-             f"  {'':14}{'MJX':>10}{'native':>10}{'native-MJX':>12}"]
-    for key in COMPARED:
-        mjx, native = report["mjx"][key], report["native"][key]
-        difference = f"{native - mjx:.1e}" if isinstance(mjx, float) else ""
-        lines.append(f"  {key:14}{cell(mjx):>10}{cell(native):>10}{difference:>12}")
-    d = report["difference"]
-    for engine in ("mjx", "native"):
-        e = report[engine]
-        if e.get("walks") is not None:
-            lines.append(f"  {engine}: the best robot {'WALKS' if e['walks'] else 'does not walk'}"
-                         f" ({e['steps']} alternating steps, {e['distance_m']:.3f} m in "
-                         f"{e['time_alive_s']:.2f} s)")
-    lines.append(f"  pelvis gap: {d['max_pelvis_gap_walked_m']:.2e} m at most while walking, "
-                 f"{d['max_pelvis_gap_episode_m']:.2e} m over the episode; "
-                 f"{'same ending' if d['same_ending'] else 'DIFFERENT ending'}")
-    return "\n".join(lines)
+    return robot_show.write_report(run.folder, run.best_dir, report)
 
 
 # --------------------------------------------------------------------------------------------
@@ -376,7 +289,7 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
         if stride is not None:
             out["stride"] = stride
             log(f"wrote {stride}")
-        for member, figure in robot.FRONT_ENDS.items():  # a multi-objective run's front
+        for member, figure in robot_show.FRONT_ENDS.items():  # a multi-objective run's front
             if (run.folder / member / "genome.json").is_file():
                 name = Path(figure).stem
                 out[name] = write_filmstrip(load_run(run_dir, member), run.folder / figure)
@@ -396,5 +309,5 @@ def show(run_dir, *, video: bool = True, log=print) -> dict:
                  for m in members]
         out["front_walkers_native"] = int(sum(walks))
         log(f"front: {len(members)} members walk in MJX, {sum(walks)} of them in the C engine "
-            f"(front/member-*/{robot.REPLAY})")
+            f"(front/member-*/{robot_show.REPLAY})")
     return out
