@@ -194,7 +194,7 @@ def hand_search(out: Path | None, log=print, grid: dict = GRID) -> dict:
     genes = np.stack([problem.encode_gait(pc.hand_designed_gait(**c)) for c in combos])
     m = jax.tree_util.tree_map(np.asarray, problem.jit_evaluate(jnp.asarray(genes, jnp.float32)))
     walks = np.asarray(gait.walks(m, problem.sim))
-    episode_s = problem.sim.control_steps * problem.sim.control_dt_s
+    episode_s = problem.sim.episode_length_s
     table = [{**c, "time_alive_s": float(m.time_alive_s[k]), "forward_m": float(m.forward_m[k]),
               "steps": int(m.steps[k]), "walks": bool(walks[k]), "fell": bool(m.fell[k])}
              for k, c in enumerate(combos)]

@@ -65,7 +65,7 @@ def survey(genomes: int, seed: int, *, gait_name: str = "symmetric", kp: float |
     metrics = jax.tree_util.tree_map(np.asarray, jax.jit(problem.evaluate)(population))
     wall = time.perf_counter() - t0
     alive = metrics.time_alive_s
-    episode = sim.control_steps * sim.control_dt_s
+    episode = sim.episode_length_s
     fitness = np.asarray(objectives.evaluate(("pino", "pino_walk"), metrics, sim))
     return {
         "genomes": genomes, "seed": seed, "gait": gait_name, "kp_nm_per_rad": spec.kp_nm_per_rad,

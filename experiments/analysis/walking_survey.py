@@ -38,7 +38,7 @@ def survey(genomes: int, seed: int, settings: dict[str, float], sim: SimConfig) 
     metrics = jax.jit(problem.evaluate)(jnp.asarray(population, jnp.float32))
     alive = np.asarray(metrics.time_alive_s)
     wall = time.perf_counter() - t0
-    episode = sim.control_steps * sim.control_dt_s
+    episode = sim.episode_length_s
     out = {
         "genomes": genomes, "seed": seed, "settings": settings, "wall_s": wall,
         "survive": float(np.mean(alive >= episode - 0.5 * sim.control_dt_s)),

@@ -70,7 +70,7 @@ def random_pushes(key: jax.Array, count: int, sim: SimConfig, dtype,
     direction, of size up to `push_max_m_s` (uniform over the disc of that radius), or exactly
     `push_max_m_s` with `fixed_size`."""
     key_time, key_angle, key_size = jax.random.split(key, 3)
-    episode_s = sim.control_steps * sim.control_dt_s
+    episode_s = sim.episode_length_s
     time_s = episode_s * jax.random.uniform(
         key_time, (count,), dtype, sim.push_earliest_fraction, sim.push_latest_fraction)
     angle = jax.random.uniform(key_angle, (count,), dtype, 0.0, 2 * jnp.pi)

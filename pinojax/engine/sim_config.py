@@ -179,6 +179,12 @@ class SimConfig:
     def control_steps(self) -> int:
         return self.num_chunks * self.control_steps_per_chunk
 
+    @property
+    def episode_length_s(self) -> float:
+        """The simulated length of an episode [s]: `episode_s` rounded up to whole chunks of
+        control steps, what every time share and pace of the episode is measured against."""
+        return self.control_steps * self.control_dt_s
+
 
 #: SimConfig fields added after run folders had been saved without them.
 ADDED_LATER = ("walk_step_credit_s", "friction_scale_min", "friction_scale_max",

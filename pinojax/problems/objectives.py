@@ -44,7 +44,7 @@ def walk(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     fell after 3.5 s; with the square but no cap one ran 5 s at 0.23 m/s, so close to falling
     that re-simulating it in another batch made it fall at 3.7 s.
     """
-    episode_s = sim.control_steps * sim.control_dt_s
+    episode_s = sim.episode_length_s
     credited = jnp.minimum(m.forward_upright_m, sim.walk_pace_m_s * episode_s)
     return credited * (m.time_upright_s / episode_s) ** 2
 
@@ -65,7 +65,7 @@ def walk_on(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     generation). Here the farther walker wins, but at half the rate, and only while it stays a
     walk: a robot that runs until it falls earns no more than under `walk`.
     """
-    episode_s = sim.control_steps * sim.control_dt_s
+    episode_s = sim.episode_length_s
     beyond = jnp.maximum(m.forward_upright_m - sim.walk_pace_m_s * episode_s, 0.0)
     return walk(m, sim) + WALK_ON_RATE * beyond * gait.walks(m, sim)
 
@@ -76,7 +76,7 @@ def walk_distance(m: EpisodeMetrics, sim: SimConfig) -> jax.Array:
     that falls halfway scores a quarter of its distance, as in `walk`; a faster walk scores
     more, so that the walkers of a front differ in movability and trade it against efficiency
     or stability (under `walk` every walker at the pace would tie)."""
-    episode_s = sim.control_steps * sim.control_dt_s
+    episode_s = sim.episode_length_s
     return m.forward_upright_m * (m.time_upright_s / episode_s) ** 2
 
 

@@ -212,7 +212,7 @@ class RobotSolution:
         if self.evolves_body:
             lengths = np.asarray(jax.vmap(self.lengths)(jnp.asarray(genes)))
             out = {f"{name}_m": lengths[:, k] for k, name in enumerate(self.robot.length_names)}
-        episode_s = self.sim.control_steps * self.sim.control_dt_s
+        episode_s = self.sim.episode_length_s
         trivial = np.where(m.fell & (m.time_alive_s < 0.1 * episode_s), "falls at once",
                            np.where(~m.fell & (m.distance_m < 0.05), "stands still", ""))
         out.update(time_alive_s=m.time_alive_s, distance_m=m.distance_m, fell=m.fell,
