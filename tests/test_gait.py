@@ -145,3 +145,28 @@ def test_walk_on_pays_beyond_the_pace_only_for_a_walk(changes, score):
     m = walker(**changes)
     assert float(objectives.walk_on(m, SIM)) == pytest.approx(score)
     assert float(objectives.walk_on(m, SIM)) >= float(objectives.walk(m, SIM))
+
+
+def test_a_robot_front_row_scores_its_unpushed_episode(monkeypatch):
+    """pareto.csv's robot columns are of one unpushed episode: `unpushed_<objective>` is each
+    objective's score of the same episode whose walks and gait columns they sit beside."""
+    from pinojax import problems
+    from pinojax.engine import rollout
+    from pinojax.problems import objectives
+
+    preset = problems.presets("coevolution")["default"]
+    problem = problems.make(dataclasses.replace(preset,
+                                                objectives=("walk_distance", "efficiency")))
+    episodes = [walker(), walker(fell=np.asarray(True), time_alive_s=np.asarray(3.0),
+                                 time_upright_s=np.asarray(2.5))]
+    batch = EpisodeMetrics(**{f.name: np.stack([getattr(e, f.name) for e in episodes])
+                              for f in dataclasses.fields(EpisodeMetrics)})
+    monkeypatch.setattr(rollout, "evaluate_padded", lambda evaluate, genes: batch)
+    columns = problem.describe(np.full((2, problem.genome.size), 0.5))
+    for name in problem.objectives:
+        np.testing.assert_allclose(columns[f"unpushed_{name}"],
+                                   objectives.REGISTRY[name](batch, problem.sim), rtol=1e-6)
+    assert columns["walks"].tolist() == [True, False]
+    # upright for half the episode: a quarter of the distance's credit
+    assert columns["unpushed_walk_distance"][1] == pytest.approx(
+        columns["unpushed_walk_distance"][0] / 4)

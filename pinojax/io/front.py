@@ -22,8 +22,9 @@ def knee_index(fitness: np.ndarray) -> int:
 
 
 def write_front(folder, problem, genomes: np.ndarray, fitness: np.ndarray, *, seed: int) -> None:
-    """pareto.csv (the front's distinct designs sorted by the first objective, with the
-    problem's `describe` columns), figures/pareto.png, and in front/ the members written as
+    """pareto.csv (the front's distinct designs sorted by the first objective: their fitness
+    in evolution under each objective's name, then the problem's `describe` columns),
+    figures/pareto.png, and in front/ the members written as
     `Problem.write_solution` writes a genome: knee/ (the knee point), trivial_end/, the first
     member kept (front/<the problem's `front_kept_end`, else first_kept>/) and member-<i>/ for
     every member kept: whose `describe` column named by the problem's `front_kept` is true (i: its

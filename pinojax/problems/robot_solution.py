@@ -201,17 +201,22 @@ class RobotSolution:
         return best
 
     def describe(self, genes) -> dict:
-        """pareto.csv's columns of genomes (F, G): the lengths [m] of an evolved body, how each
-        one's unpushed episode ends (time alive [s], distance [m], fell, stalled, walks), its
-        `gait` class (`pinojax.engine.gait.classify`: walks, falls, stands still or moves), and
-        `trivial`: "falls at once" (falls in the first tenth of the episode) or "stands still"
-        (does not fall, moves less than 5 cm), else "". One batch (`rollout.evaluate_padded`)."""
+        """pareto.csv's columns of genomes (F, G), all of one unpushed MJX episode each (the
+        objective columns before them are the fitness evolution scored, under the pushes of
+        its generation): the lengths [m] of an evolved body, `unpushed_<objective>` (each
+        objective's score in that episode), how it ends (time alive [s], distance [m], fell,
+        stalled, walks), its `gait` class (`pinojax.engine.gait.classify`: walks, falls, stands
+        still or moves), and `trivial`: "falls at once" (falls in the first tenth of the
+        episode) or "stands still" (does not fall, moves less than 5 cm), else "". One batch
+        (`rollout.evaluate_padded`)."""
         m = rollout.evaluate_padded(self.jit_evaluate, genes)
         walks = np.asarray(gait.walks(m, self.sim))
         out = {}
         if self.evolves_body:
             lengths = np.asarray(jax.vmap(self.lengths)(jnp.asarray(genes)))
             out = {f"{name}_m": lengths[:, k] for k, name in enumerate(self.robot.length_names)}
+        scores = np.asarray(objectives.evaluate(self.objectives, m, self.sim))
+        out.update({f"unpushed_{name}": scores[:, k] for k, name in enumerate(self.objectives)})
         episode_s = self.sim.episode_length_s
         trivial = np.where(m.fell & (m.time_alive_s < 0.1 * episode_s), "falls at once",
                            np.where(~m.fell & (m.distance_m < 0.05), "stands still", ""))
