@@ -132,8 +132,11 @@ def engines_report(mjx: dict, native: dict, recorded: dict, record: dict, sim,
     the MJX one `mjx` (genome.json's episode, its record `recorded`, trajectory.npz), `keys`
     of each, their difference and the settings."""
     walked = stop_index(recorded["alive"]) + 1
-    # Where both engines recorded the same steps: how far apart the root body got
-    gap = np.linalg.norm(record["qpos"][:, :3] - recorded["qpos"][:, :3], axis=-1)
+    # At the steps both engines recorded (an exported trajectory.npz keeps every tenth step:
+    # the C engine's steps at its times): how far apart the root body got
+    same = np.clip(np.searchsorted(record["time_s"], np.asarray(recorded["time_s"]) - 1e-9),
+                   0, len(record["time_s"]) - 1)
+    gap = np.linalg.norm(record["qpos"][same, :3] - recorded["qpos"][:, :3], axis=-1)
     return {
         "mjx": {k: mjx.get(k) for k in keys},
         "native": {k: native[k] for k in keys},
