@@ -25,9 +25,9 @@ from pinojax._fields import aliases, check_ranges
 
 #: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
 #: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES).
-ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es")
+ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es", "map_elites")
 #: The evolution strategies among them, and those that draw antithetic pairs (even P).
-STRATEGIES = ALGORITHMS[3:]
+STRATEGIES = ALGORITHMS[3:8]
 ANTITHETIC_STRATEGIES = ("es", "openai_es", "pgpe")
 VEGA_MATINGS = ("shuffled", "blocks")
 
@@ -57,7 +57,8 @@ class GAConfig:
     single-objective GA, section 4.2), vega (VEGA with Pareto preservation, the paper's
     multi-objective method, section 6), nsga2 (NSGA-II), or an evolution strategy on the first
     objective (`pinojax.ga.strategies`, needs evosax): es or openai_es (OpenAI-ES), pgpe,
-    snes or cma_es; or one of your own (`pinojax.ga.algorithms.register`)."""
+    snes or cma_es; map_elites (MAP-Elites over two descriptors the problem gives,
+    `pinojax.ga.map_elites`); or one of your own (`pinojax.ga.algorithms.register`)."""
     archive_size: int = dataclasses.field(default=0, metadata=dict(static=True))
     """vega: most non-dominated genomes kept and copied into the next population, the ones of
     largest crowding distance when the front is larger; 0: three quarters of the population."""
@@ -83,6 +84,8 @@ class GAConfig:
     es_learning_rate: float = dataclasses.field(default=0.02, metadata=dict(static=True))
     """OpenAI-ES and PGPE: the learning rate of the Adam optimizer (optax) that moves the mean,
     in gene units per generation (SNES and CMA-ES use their methods' own rates)."""
+    map_shape: tuple[int, int] = dataclasses.field(default=(10, 10), metadata=dict(static=True))
+    """map_elites: cells of the grid along the problem's first and second descriptor."""
     crossover_rate: float = 0.8
     """Probability that a child is a BLX-alpha cross of two parents (else a parent's copy)."""
     mutation_rate: float = 0.05
@@ -93,6 +96,11 @@ class GAConfig:
     """BLX-alpha extension of the parents' interval beyond each parent (eq. 7-8)."""
 
     def __post_init__(self):
+        shape = tuple(self.map_shape) if isinstance(self.map_shape, (tuple, list)) else ()
+        if len(shape) != 2 or not all(isinstance(n, int) and 1 <= n <= 10**4 for n in shape):
+            raise ValueError(f"map_shape must be two whole numbers of cells in [1, 10000], got "
+                             f"{self.map_shape!r}")
+        object.__setattr__(self, "map_shape", shape)  # (config.json holds a list)
         check_ranges(self, {
             "population_size": (2, 10**8), "num_elites": (0, self.population_size - 1),
             "tournament_size": (1, 10**6), "crossover_rate": (0.0, 1.0),
@@ -222,6 +230,8 @@ class RunConfig:
             out["vega_mating"] = self.ga.vega_mating  # (absent: folders that predate it)
         if self.ga.migrate_every:
             out["migrate_every"] = self.ga.migrate_every
+        if self.ga.algorithm == "map_elites":
+            out["map_shape"] = list(self.ga.map_shape)
         if self.ga.algorithm in STRATEGIES:
             out["es_sigma"] = self.ga.es_sigma
             out["es_learning_rate"] = self.ga.es_learning_rate

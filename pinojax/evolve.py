@@ -160,14 +160,16 @@ def next_state(state: EvolutionState, metrics, ga: GAConfig, evaluated=None, *, 
     `ga.algorithm` names). Returns (state, history columns)."""
     if evaluated is None:
         evaluated = problem.fitness(metrics)  # (P, K)
+    algorithm = algorithms.bound(algorithms.get(ga.algorithm, algorithm), problem, metrics)
     with jax.named_scope("breed"):
         key = jax.random.fold_in(state.key, state.generation)
-        bred = algorithms.get(ga.algorithm, algorithm).step(key, state, evaluated, ga)
+        bred = algorithm.step(key, state, evaluated, ga)
     fitness = bred.fitness  # (P, K), elites' as kept
     log = fitness_summary(fitness, problem.objectives)
     if len(problem.objectives) > 1:
         log.update(front_summary(bred.front, problem.hypervolume_reference))
     log.update(problem.summary(fitness, metrics, state.population))
+    log.update(algorithm.summary(bred.archive))
     log["diversity/gene_std"] = jnp.mean(jnp.std(state.population, axis=0))
 
     ranked = sanitize_fitness(primary(fitness))

@@ -14,11 +14,18 @@
            evolution strategies on the first objective (`pinojax.ga.strategies`, evosax's
            methods): a search distribution around a mean, moved by the ranked fitness of
            its samples; no elites, no crossover.
+    map_elites MAP-Elites (`pinojax.ga.map_elites`): a grid over two descriptors that the
+           problem gives of each genome, each cell keeping its best genome by the first
+           objective; the next population bred from the occupied cells by the GA's crossover
+           and mutation.
 
 An algorithm is an object (`Algorithm`) of pure functions of fixed shapes, its state explicit
 as in evosax's init/ask/tell, so that a generation stays one compiled step:
 `init(P, G, K, dtype, ga) -> archive` (a dict of arrays carried in the EvolutionState) and
 `step(key, state, fitness, ga) -> Bred` (the fitness kept, the next population, the archive).
+An algorithm that places genomes by what the problem says of them (MAP-Elites) also has
+`bind(problem, metrics) -> Algorithm`, called in the traced step to give the algorithm of that
+problem and evaluated generation.
 The loop takes the object (`pinojax.evolve`, `pinojax.runner.run(..., algorithm=)`); a run's
 config.json records its name, and `register` makes a new one known to the command line and to
 resume.
@@ -39,7 +46,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pinojax.config import ALGORITHMS, GAConfig
-from pinojax.ga import selection, strategies
+from pinojax.ga import map_elites, selection, strategies
 from pinojax.ga.bred import Bred
 from pinojax.ga.operators import elite_indices, next_generation, offspring, primary
 from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominated_mask,
@@ -48,6 +55,10 @@ from pinojax.ga.pareto import (crowding_distance, first_occurrences, non_dominat
 
 def _no_front(archive):
     return None
+
+
+def _no_summary(archive):
+    return {}
 
 
 class Algorithm(NamedTuple):
@@ -62,6 +73,13 @@ class Algorithm(NamedTuple):
     front: Callable = _no_front
     """`front(archive) -> (genomes (F, G), fitness (F, K))` as NumPy arrays, the final Pareto
     set of a run (host side), or None when the algorithm keeps none."""
+    summary: Callable = _no_summary
+    """`summary(archive) -> {name: scalar}`: history columns of the archive after a step."""
+    bind: Callable | None = None
+    """`bind(problem, metrics) -> Algorithm`, for an algorithm that needs more of an evaluated
+    generation than its fitness (MAP-Elites: the problem's descriptors of each genome): the
+    algorithm of this problem and these metrics, called inside the traced step. None: the
+    fitness is all the algorithm sees."""
 
 
 def _kept(fitness, evaluated, carried):
@@ -224,12 +242,37 @@ def _nsga2_step(key, state, fitness, ga: GAConfig) -> Bred:
     return Bred(fitness, children, {"genomes": parents, "fitness": parents_fitness}, front)
 
 
+# -- map_elites ----------------------------------------------------------------------------------
+
+def _map_elites_unbound(key, state, fitness, ga):
+    raise ValueError("map_elites places genomes by the problem's descriptors: its step is "
+                     "bound to a problem (Algorithm.bind), as pinojax.evolve.next_state does")
+
+
+def _map_elites_bind(problem, metrics) -> Algorithm:
+    """MAP-Elites on `problem`'s `descriptors` and `descriptor_bounds`, and on whether each
+    genome of `metrics` `solved` the task (where the problem says)."""
+    describe = getattr(problem, "descriptors", None)
+    if describe is None or getattr(problem, "descriptor_bounds", None) is None:
+        raise ValueError(f"--algorithm map_elites needs a problem that gives descriptors of "
+                         f"its genomes (descriptors, descriptor_bounds); "
+                         f"{getattr(problem, 'name', 'this problem')} gives none")
+    solved = getattr(problem, "solved", None)
+    step = map_elites.step_with(describe, problem.descriptor_bounds,
+                                None if solved is None else lambda: solved(metrics))
+    return ALGORITHMS_BY_NAME["map_elites"]._replace(
+        step=step, bind=None,
+        summary=lambda archive: map_elites.summary(archive, solved is not None))
+
+
 ALGORITHMS_BY_NAME: dict[str, Algorithm] = {
     "ga": Algorithm("ga", _ga_init, _ga_step),
     "vega": Algorithm("vega", _vega_init, _vega_step, _archive_front),
     "nsga2": Algorithm("nsga2", _nsga2_init, _nsga2_step, _archive_front),
     **{name: Algorithm(name, strategies.init(name), strategies.step(name))
        for name in strategies.STRATEGIES},
+    "map_elites": Algorithm("map_elites", map_elites.init, _map_elites_unbound,
+                            summary=map_elites.summary, bind=_map_elites_bind),
 }
 assert tuple(ALGORITHMS_BY_NAME) == ALGORITHMS
 
@@ -238,6 +281,12 @@ def register(algorithm: Algorithm) -> None:
     """Make `algorithm` known by its name (`--algorithm NAME`, and the resume of a run that
     used it)."""
     ALGORITHMS_BY_NAME[algorithm.name] = algorithm
+
+
+def bound(algorithm: Algorithm, problem, metrics) -> Algorithm:
+    """`algorithm` bound to a problem and an evaluated generation's metrics where it needs
+    them (`Algorithm.bind`), else itself."""
+    return algorithm if algorithm.bind is None else algorithm.bind(problem, metrics)
 
 
 def get(name: str, given: Algorithm | None = None) -> Algorithm:

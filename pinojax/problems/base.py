@@ -74,6 +74,12 @@ class Problem(Protocol):
     # alone and unpushed, or in another engine). With them, best/ is chosen among several
     # candidates by the worse of their replays (`pinojax.io.results.write_results`).
 
+    # Optional, for --algorithm map_elites (`pinojax.ga.map_elites`): descriptors(population)
+    # -> (P, 2), traced, where each genome sits on the map, in the units of
+    # `descriptor_bounds` ((low, high), (low, high)), named by `descriptor_names`; and
+    # solved(metrics) -> (P,) bool, traced, whether each genome's episode did what the task
+    # asks (the history then counts the cells whose genome did, map/solved_cells).
+
     def figures(self, out_dir: Path, history: list[dict]) -> None:
         """Problem-specific figures of a finished run (the fitness plot is generic)."""
 

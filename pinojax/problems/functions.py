@@ -46,6 +46,14 @@ class TestFunction:
         self.objectives = ("f",)
         self.hypervolume_reference = (-1.0,)
 
+    #: `--algorithm map_elites` maps the genomes by their first two genes.
+    descriptor_names = ("gene_0", "gene_1")
+    descriptor_bounds = ((0.0, 1.0), (0.0, 1.0))
+
+    def descriptors(self, population):
+        """(P, 2) the first two genes of a population (P, G)."""
+        return population[:, :2]
+
     def value(self, genes):
         """f of genes (..., G) in [0, 1]."""
         return self.function(LOW + (HIGH - LOW) * jnp.asarray(genes))

@@ -57,6 +57,7 @@ def run(config: RunConfig, out_dir, *, problem, algorithm=None, resume: bool = F
     elif algorithm.name != config.ga.algorithm:  # config.json records the name
         raise ValueError(f"the algorithm given is {algorithm.name!r}, the config names "
                          f"{config.ga.algorithm!r}")
+    algorithms.bound(algorithm, problem, None)  # one that cannot work on this problem says so
     selection.get(config.ga.selection)
     check_memory(config, problem)
     lock = RunFolderLock(out_dir)

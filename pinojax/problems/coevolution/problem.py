@@ -24,6 +24,7 @@ from pinojax.engine import gait, mjcf, morphology, replay, rollout
 from pinojax.engine.sim_config import MJCF_INTEGRATORS, SimConfig
 from pinojax.ga import sanitize_fitness
 from pinojax.genome import GenomeLayout, Segment
+from pinojax.problems.coevolution.body_map import BodyMap
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
@@ -130,8 +131,8 @@ def decode(genes: jax.Array, spec: biped10.Biped10Spec,
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class CoevolutionProblem(RobotProblem):
-    """The biped co-evolution task: a nominal model, its layout and the rollout settings."""
+class CoevolutionProblem(BodyMap, RobotProblem):
+    """The biped co-evolution task: model, layout, rollout settings, body map (`body_map`)."""
 
     sim: SimConfig
     objectives: tuple[str, ...] = ("walk",)
