@@ -156,4 +156,4 @@ def test_a_tiny_map_run_of_the_biped_through_the_command_line(tmp_path):
     assert len(rows) == 2
     assert {"map/qd_score", "map/coverage", "map/filled", "map/solved_cells"} <= set(rows[0])
     assert 0 < float(rows[-1]["map/coverage"]) <= 1
-    assert int(rows[-1]["map/solved_cells"]) == 0  # no walk in 0.3 s
+    assert float(rows[-1]["map/solved_cells"]) == 0  # no walk in 0.3 s
