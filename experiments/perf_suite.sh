@@ -22,6 +22,8 @@
 #           (walk), packed into walkers.tgz (RESUME as for coevolve);
 # eq10      the same run under the paper's eq. 10 (`--objective distance`), into eq10.tgz
 #           (resume with RESUME_EQ10).
+# map       MAP-Elites over the body (`--algorithm map_elites`, 10 x 10 cells, population 64)
+#           as `coevolve` runs, into map.tgz (RESUME as for coevolve; experiments/BODIES.md);
 # detcost   the benchmark at population 100 without and with --xla_gpu_deterministic_ops
 #           (no C engine): what the flag costs;
 # batch     experiments/perf/batch_sensitivity.py: the committed walkers scored alone, in batches of
@@ -175,6 +177,7 @@ for part in "$@"; do
     seeds) timed_run seeds32 --pop 100 --seeds 32 ;;
     walkers) timed_run walkers --pop 100 --seeds 8 ;;
     eq10) RESUME=${RESUME_EQ10:-} timed_run eq10 --pop 100 --seeds 8 --objective distance ;;
+    map) timed_run map --pop 64 --algorithm map_elites ;;
     detcost)
       bench plain --sizes 100 --no-native
       XLA_FLAGS=--xla_gpu_deterministic_ops=true bench deterministic --sizes 100 --no-native
