@@ -24,7 +24,7 @@ import tyro
 from pinojax._fields import aliases, check_ranges
 
 #: The evolution algorithms (`pinojax.ga.algorithms`): the GA and the multi-objective schemes,
-#: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES).
+#: then the evolution strategies (`pinojax.ga.strategies`; `es` is OpenAI-ES), then MAP-Elites.
 ALGORITHMS = ("ga", "vega", "nsga2", "es", "openai_es", "pgpe", "snes", "cma_es", "map_elites")
 #: The evolution strategies among them, and those that draw antithetic pairs (even P).
 STRATEGIES = ALGORITHMS[3:8]

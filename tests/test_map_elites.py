@@ -157,3 +157,17 @@ def test_a_tiny_map_run_of_the_biped_through_the_command_line(tmp_path):
     assert {"map/qd_score", "map/coverage", "map/filled", "map/solved_cells"} <= set(rows[0])
     assert 0 < float(rows[-1]["map/coverage"]) <= 1
     assert float(rows[-1]["map/solved_cells"]) == 0  # no walk in 0.3 s
+    # The results side: map.csv has a row per filled cell and one for the paper's body (in a
+    # process of its own, in the run's float32 as the run's checkpoint is)
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / "analysis" / "body_map.py"), str(out),
+         "--out", str(tmp_path / "results"), "--no-replay", "--mark", f"best={out}"],
+        capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    with open(tmp_path / "results" / "map.csv", newline="") as f:
+        cells = list(csv.DictReader(f))
+    filled = [c for c in cells if c["walk"] != ""]
+    assert len(filled) == round(float(rows[-1]["map/filled"])) > 0
+    assert sum(c["paper"] == "True" for c in cells) == 1
+    assert {"leg_m", "thigh_share", "walks", "distance_m"} <= set(cells[0])
+    assert (tmp_path / "results" / "map.png").stat().st_size > 0
