@@ -104,6 +104,25 @@ class Problem:
         run's final front (pareto.csv's `rows`); nothing by default."""
         return ""
 
+    # -- the map of --algorithm map_elites (`pinojax.ga.map_elites`) ---------------------------
+
+    descriptor_bounds: tuple[tuple[float, float], ...] | None = None
+    """((low, high), (low, high)): the range of each of the two descriptors of `descriptors`,
+    which the map's grid spans; None (the default): the problem gives no descriptors."""
+    descriptor_names: tuple[str, ...] = ()
+    """The names of the two descriptors (map.csv's columns)."""
+
+    def descriptors(self, population: jax.Array) -> jax.Array:
+        """(P, 2), traced: where each genome (P, G) sits on the map, in the units of
+        `descriptor_bounds`."""
+        raise NotImplementedError
+
+    def solved(self, metrics: Any) -> jax.Array | None:
+        """(P,) bool, traced: whether each genome's episode did what the task asks (the history
+        then counts the map's cells whose genome did, map/solved_cells); None (the default):
+        the task says nothing of solving."""
+        return None
+
     def figures(self, out_dir: Path, history: list[dict]) -> None:
         """Problem-specific figures of a finished run (the fitness plot is generic); none by
         default."""

@@ -23,6 +23,7 @@ from pinojax.control import cpg_walker
 from pinojax.engine import morphology, replay, rollout
 from pinojax.engine.sim_config import SimConfig
 from pinojax.genome import GenomeLayout, Segment
+from pinojax.problems.coevolution.body_map import BodyMap
 from pinojax.problems.robot import RobotProblem
 from pinojax.robots import BIPED10, Layout, Robot, biped10
 
@@ -129,8 +130,8 @@ def decode(genes: jax.Array, spec: biped10.Biped10Spec,
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class CoevolutionProblem(RobotProblem):
-    """The biped co-evolution task: a nominal model, its layout and the rollout settings."""
+class CoevolutionProblem(BodyMap, RobotProblem):
+    """The biped co-evolution task: model, layout, rollout settings, body map (`body_map`)."""
 
     sim: SimConfig
     objectives: tuple[str, ...] = ("walk",)
