@@ -143,6 +143,7 @@ def test_a_bad_map_shape_is_a_one_line_error(tmp_path, capsys):
     assert exit_.value.code == 2 and "map_shape" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # two processes: a compiled biped generation step and its results
 def test_a_tiny_map_run_of_the_biped_through_the_command_line(tmp_path):
     out = tmp_path / "map"
     done = subprocess.run(
