@@ -50,10 +50,15 @@ _PRESETS: dict[str, str | Callable] = {
 _REFINE = Command("pinojax.problems.coevolution.commands:refine_main",
                   "refine an evolved robot of the co-evolution by gradient ascent through the "
                   "MJX episode, checked by C-engine replays (flags: pinojax refine --help)")
+_ROBUSTNESS = Command("pinojax.problems.push_report:main",
+                      "the graded push test of runs or sets of exported robots in the C engine: "
+                      "survival by push size (flags: pinojax robustness --help)")
 #: The commands of `python -m pinojax` that tasks bring: {task: {command name: Command}}.
 _COMMANDS: dict[str, dict[str, Command]] = {
-    "coevolution": {"refine": _REFINE},
-    "coevolution_paper_body": {"refine": _REFINE},
+    "coevolution": {"refine": _REFINE, "robustness": _ROBUSTNESS},
+    "coevolution_paper_body": {"refine": _REFINE, "robustness": _ROBUSTNESS},
+    **{name: {"robustness": _ROBUSTNESS} for name in (
+        "pino_controller", "pino_controller_paper", "pino_controller_slow")},
 }
 
 

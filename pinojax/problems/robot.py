@@ -71,6 +71,8 @@ class RobotProblem:
     """The objectives the C engine's replay can score (`pinojax.engine.replay.native_episode`)."""
     shown: tuple[str, ...] = SHOWN
     """What `show` draws of best/, removed when the results are written again."""
+    push_test_episode_s: float = 15.0
+    """The episode of the graded push test (`pinojax.problems.push_test`) [s]."""
     varies_friction: bool = True
     """Whether the conditions of an evaluation may scale the floor's friction
     (`SimConfig.friction_scale_min` / `_max`); without it they are the pushes alone."""

@@ -68,6 +68,7 @@ class PinoControllerProblem(RobotProblem):
     gait: str = "symmetric"
     """A key of `GAITS`."""
     robot: Robot = PINO26
+    push_test_episode_s = 10.0  # eq. 2's episode
 
     def __post_init__(self):
         if self.gait not in GAITS:
