@@ -69,6 +69,7 @@ class PinoControllerProblem(RobotProblem):
     replay_keys = (*COMPARED, "forward_m", "foot_lift_max_m", "power_max_w", "energy_j",
                    "head_tilt_max_deg")
     view_distance_m = 1.6
+    push_test_episode_s = 10.0  # eq. 2's episode
 
     def __post_init__(self):
         if self.gait not in GAITS:
