@@ -416,8 +416,9 @@ def test_a_full_disk_is_a_few_lines_and_the_run_resumes_once_space_is_back(
         uninterrupted, small_disk):
     mount, grow = small_disk
     folder = mount / "run"
+    # The 400 KiB fill up near generation 400 (measured: 406); the resume runs the rest
     full = subprocess.run(
-        [sys.executable, "-m", "pinojax", "coevolve", *ZDT, "--generations", "3000",
+        [sys.executable, "-m", "pinojax", "coevolve", *ZDT, "--generations", "600",
          "--checkpoint-every", "7", "--out", str(folder)], capture_output=True, text=True,
         env=_env(), timeout=300)
     assert full.returncode == 2, full.stderr[-2000:]
@@ -429,7 +430,7 @@ def test_a_full_disk_is_a_few_lines_and_the_run_resumes_once_space_is_back(
                              capture_output=True, text=True, env=_env(), timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     history = _history(folder)
-    assert [int(row["generation"]) for row in history] == list(range(3000))
+    assert [int(row["generation"]) for row in history] == list(range(600))
     assert history[:GENERATIONS] == _history(uninterrupted)
 
 
