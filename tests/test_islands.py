@@ -106,6 +106,7 @@ def _history(folder):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow  # three runs through the command line: deselect with -m "not slow"
 def test_a_run_of_islands_resumes_exactly(tmp_path):
     flags = ["--problem", "zdt_problem:make", "--objectives", "f1", "--pop", "8",
              "--islands", "3", "--migrate-every", "2", "--no-progress", "--no-compile-cache"]

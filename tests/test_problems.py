@@ -50,6 +50,7 @@ def read_history(path):
         return list(csv.DictReader(f))
 
 
+# The tests of these runs (a process of its own, nine runs) are slow: deselect with -m "not slow".
 @pytest.fixture(scope="module")
 def zdt_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("zdt")
@@ -63,6 +64,7 @@ def zdt_runs(tmp_path_factory):
     return out, loaded, result.stdout
 
 
+@pytest.mark.slow
 def test_a_benchmark_function_runs_without_any_robot_code(zdt_runs):
     out, loaded, stdout = zdt_runs
     assert loaded == [], loaded
@@ -72,6 +74,7 @@ def test_a_benchmark_function_runs_without_any_robot_code(zdt_runs):
     assert (out / "ga" / "whole" / "figures" / "fitness.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ["vega", "nsga2"])
 def test_multi_objective_runs_write_their_front(zdt_runs, algorithm):
     run = zdt_runs[0] / algorithm / "whole"
@@ -88,6 +91,7 @@ def test_multi_objective_runs_write_their_front(zdt_runs, algorithm):
     assert "distinct non-dominated designs" in zdt_runs[2]
 
 
+@pytest.mark.slow
 def test_k_objectives_reach_the_history_and_improve(zdt_runs):
     rows = read_history(zdt_runs[0] / "ga" / "whole" / "history.csv")
     assert [int(r["generation"]) for r in rows] == list(range(6))
@@ -100,6 +104,7 @@ def test_k_objectives_reach_the_history_and_improve(zdt_runs):
     assert float(rows[0]["fitness/best"]) == float(rows[0]["fitness/f1_best"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ALGORITHMS)
 def test_three_then_resumed_three_equals_six(zdt_runs, algorithm):
     out = zdt_runs[0] / algorithm

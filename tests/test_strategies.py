@@ -61,6 +61,7 @@ def _history(folder):
         return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
 
 
+@pytest.mark.slow  # three runs through the command line: deselect with -m "not slow"
 @pytest.mark.parametrize("algorithm", ["es", "pgpe", "cma_es"])
 def test_a_strategy_run_resumes_exactly(algorithm, tmp_path):
     plugin = ["--problem", "sphere"]
