@@ -58,6 +58,7 @@ def simulated_zdt():
     problems._PRESETS.pop("zdt_simulated", None)
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_a_resumed_run_may_change_the_compaction(tmp_path, capsys, simulated_zdt):
     from pinojax import cli
 

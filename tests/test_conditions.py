@@ -103,6 +103,7 @@ def jitted_massed(model, factors):
     return jax.jit(run)(model, factors), static["axes"]
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_massed_models_scale_each_body_and_derive_its_constants_again():
     """Doubling every link doubles the subtree masses and lowers every inverse weight (less
     than by half: the motors' armature is not scaled) and raises the mean inertia; factors of

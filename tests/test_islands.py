@@ -73,6 +73,7 @@ def _run(ga, generations=8, seeds=3):
     return np.asarray(states.population)
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_islands_without_migration_are_the_seeds():
     seeds = cli.parse_coevolve(["--seeds", "3"]).config
     args = cli.parse_coevolve(["--islands", "3", "--migrate-every", "0"])

@@ -46,6 +46,7 @@ def test_derived_constants_change_with_lengths(edit_fn):
     assert not np.allclose(short.body_subtreemass, long.body_subtreemass, rtol=1e-3)
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_batched_models_carry_each_genome(biped, nominal_mjx):
     # Five robots: the batch shape of test_physics's `batches`, whose compiled build this shares
     rng = np.random.default_rng(5)

@@ -49,6 +49,7 @@ def _stored(problem, avals):
     return program_cache.compile_stored(function, problem, avals, GA)
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_a_stored_step_is_read_back_and_computes_the_traced_bits(store):
     problem = StoredZDT1()
     state, avals = _step_args(problem)

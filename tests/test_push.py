@@ -100,6 +100,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, capsys):
     assert exit_.value.code == 2 and "unknown solver" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # compiles programs of its own (a minute on 2 cores)
 def test_the_same_push_moves_the_robot_alike_in_mjx_and_the_c_engine(problem, standing):
     """A push of 0.3 m/s at 0.3 s on a floor of 1.2 times the friction: in the C engine the
     centre of mass takes the push's velocity change at once (less what the planted feet's
