@@ -3,6 +3,10 @@ compare across code versions (run it with PYTHONPATH at each tree, then np.array
 array of the two files).
 
     PYTHONPATH=TREE python bitcheck.py OUT.npz
+
+Run both trees under the same XLA_FLAGS: float64 results move with XLA's optimisation level
+(the test suite's --xla_backend_optimization_level=0 against the default differ in 26 of the
+44 arrays), not with the code.
 """
 import dataclasses, sys
 import jax
