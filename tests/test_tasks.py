@@ -403,3 +403,12 @@ def test_each_seed_may_start_from_a_population_of_its_own(tmp_path):
     results.write_population(path, own[:2], problem.genome)
     with pytest.raises(ValueError, match="holds the populations of 2 seeds; the run has 3"):
         runner.initial_state(dataclasses.replace(config, initial_population=str(path)), problem)
+
+
+def test_a_factory_that_makes_no_problem_is_refused():
+    """A plug-in factory must return a `Problem` subclass: the loop reads its members, with the
+    base's defaults, instead of probing for them."""
+    from pinojax.config import RunConfig
+
+    with pytest.raises(ValueError, match="made a RunConfig, not a problem"):
+        problems.make(RunConfig(problem="copy:copy", objectives=("f1",)))
