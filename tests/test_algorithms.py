@@ -170,6 +170,9 @@ class Noisy(Problem):
     def summary(self, fitness, metrics, population):
         return {}
 
+    def write_solution(self, folder, genes, fitness, *, seed):
+        return {}
+
 
 @pytest.mark.parametrize("reevaluate", [False, True])
 def test_elites_keep_their_fitness_unless_reevaluated(reevaluate):

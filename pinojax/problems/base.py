@@ -10,6 +10,7 @@ G genes, K objectives; the traced methods are called inside the jitted generatio
 
 from __future__ import annotations
 
+import abc
 import json
 from pathlib import Path
 from typing import Any, Callable
@@ -20,7 +21,7 @@ import numpy as np
 from pinojax.genome import GenomeLayout
 
 
-class Problem:
+class Problem(abc.ABC):
     """The base of every problem: the members the loop, the run folder and the command line call,
     with defaults where a problem may have nothing to say (EvoTorch's `Problem`, Brax's `Env`).
     A subclass sets `name`, `genome`, `objectives` and `hypervolume_reference` and writes
@@ -51,13 +52,13 @@ class Problem:
         (count,) axis, e.g. a robot's pushes), or None (the default) for a deterministic one."""
         return None
 
+    @abc.abstractmethod
     def evaluate(self, population: jax.Array, conditions: Any) -> Any:
         """Metrics (a pytree with a leading (P,) axis) of a population (P, G)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def fitness(self, metrics: Any) -> jax.Array:
         """Fitness (P, K), higher is better; a quarantined genome gets -inf."""
-        raise NotImplementedError
 
     def summary(self, fitness: jax.Array, metrics: Any, population: jax.Array) -> dict:
         """The problem's history columns of one evaluated generation: {name: scalar}; none by
@@ -90,10 +91,10 @@ class Problem:
         default."""
         return {}
 
+    @abc.abstractmethod
     def write_solution(self, folder: Path, genes, fitness, *, seed: int) -> dict:
         """Write one genome (the best of a seed) into `folder` (genome.json at least);
         `fitness` (K,) is its score in evolution. Returns what genome.json holds."""
-        raise NotImplementedError
 
     def summary_lines(self, best: dict) -> list[str]:
         """What the command line prints of best/genome.json when a run ends: the best score."""
@@ -114,8 +115,8 @@ class Problem:
 
     def descriptors(self, population: jax.Array) -> jax.Array:
         """(P, 2), traced: where each genome (P, G) sits on the map, in the units of
-        `descriptor_bounds`."""
-        raise NotImplementedError
+        `descriptor_bounds`; the base gives none (`descriptor_bounds` is None)."""
+        raise ValueError(f"{self.name} gives no descriptors of its genomes")
 
     def solved(self, metrics: Any) -> jax.Array | None:
         """(P,) bool, traced: whether each genome's episode did what the task asks (the history
@@ -144,8 +145,8 @@ class Problem:
     def replay_fitness(self, genes, name: str) -> np.ndarray:
         """Fitness (K,) of one genome (G,) in the replay `name` of `replays` (e.g. alone and
         unpushed, or in another engine): best/ is chosen among several candidates by the worse
-        of their replays (`pinojax.io.results.write_results`)."""
-        raise NotImplementedError
+        of their replays (`pinojax.io.results.write_results`). The base has no replays."""
+        raise ValueError(f"{self.name} has no replay {name!r}")
 
     def warm_up(self, genes) -> None:
         """Compile (and maybe run once on `genes`, one genome (G,)) the programs the results

@@ -22,6 +22,8 @@ and overrides what it has more to say of: `task_summary` (its own history column
 
 from __future__ import annotations
 
+import abc
+
 import dataclasses
 import functools
 
@@ -171,9 +173,9 @@ class RobotProblem(RobotSolution, Problem):
                 lambda x: x.reshape(size, episodes, *x.shape[1:]), metrics)
         return metrics
 
+    @abc.abstractmethod
     def controller_inputs(self, genes: jax.Array):
         """One genome's (G,) controller parameters and starting state (`rollout.InitialState`)."""
-        raise NotImplementedError
 
     def population_inputs(self, population: jax.Array):
         """The episodes of a population (P, G): (models, in_axes, controller parameters,
